@@ -1,0 +1,1 @@
+"""pytest-mass: a verification-and-validation harness for Maritime Autonomous Surface Ships."""

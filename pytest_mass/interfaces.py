@@ -1,0 +1,203 @@
+"""The seam between the harness (the simulated world) and the autonomy stack under test.
+
+Data flows one way per step: the world produces an :class:`Observation` (only what real sensors
+give: own-ship GNSS/gyro/log readings and radar detections), the stack answers with a
+:class:`Command` (rudder angle and shaft speed), and after every step the harness reads the
+stack's :class:`Telemetry` (tracks, collision-avoidance trigger, plan, desired heading and speed),
+which it records and scores. The stack never sees ground truth.
+
+Conventions: local east-north frame in metres around the scenario origin; arrays ``[east, north]``;
+headings and bearings are compass angles in radians (0 = north, pi/2 = east, clockwise positive);
+SI units, with units in names.
+
+A stack is any object with ``reset``, ``step`` and ``telemetry`` (see :class:`Stack`); select one
+with ``pytest --mass-stack module:attr`` (``attr`` is a class or a zero-argument factory).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+ENCOUNTERS = ("none", "head_on", "crossing_give_way", "crossing_stand_on", "overtaking", "overtaken")
+"""COLREG encounter classes a stack may report per track (Rules 13-17)."""
+
+
+@dataclass(frozen=True, slots=True)
+class OccupancyGrid:
+    """Static obstacles for one ship: cells of land or water shallower than its safe depth.
+
+    ``blocked[i, j]`` is True for the cell centred at east ``east0_m + j * cell_m``, north
+    ``north0_m + i * cell_m`` (row 0 is the southern edge). Points outside the grid are blocked.
+    ``safe_depth_m`` is the draft plus the required under-keel clearance used to build it.
+    """
+
+    blocked: np.ndarray
+    east0_m: float
+    north0_m: float
+    cell_m: float
+    safe_depth_m: float
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.blocked.shape  # type: ignore[return-value]
+
+    def cell_index(self, east_m: np.ndarray, north_m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Nearest cell (row, col) of each point and whether it lies inside the grid."""
+        col = np.rint((np.asarray(east_m, float) - self.east0_m) / self.cell_m).astype(np.int64)
+        row = np.rint((np.asarray(north_m, float) - self.north0_m) / self.cell_m).astype(np.int64)
+        ny, nx = self.blocked.shape
+        inside = (row >= 0) & (row < ny) & (col >= 0) & (col < nx)
+        return np.clip(row, 0, ny - 1), np.clip(col, 0, nx - 1), inside
+
+    def is_blocked(self, east_m: np.ndarray, north_m: np.ndarray) -> np.ndarray:
+        """Vectorised: True where the point is land, too shallow, or outside the grid."""
+        row, col, inside = self.cell_index(east_m, north_m)
+        return ~inside | self.blocked[row, col]
+
+    def extent_m(self) -> tuple[float, float, float, float]:
+        """(east_min, east_max, north_min, north_max) of the cell edges."""
+        ny, nx = self.blocked.shape
+        h = self.cell_m / 2
+        return (self.east0_m - h, self.east0_m + (nx - 1) * self.cell_m + h,
+                self.north0_m - h, self.north0_m + (ny - 1) * self.cell_m + h)
+
+
+@dataclass(frozen=True, slots=True)
+class ShipParticulars:
+    """What the stack may know of its own ship (from the ship's documentation, not the simulator)."""
+
+    length_m: float
+    beam_m: float
+    draft_m: float
+    max_rudder_rad: float
+    max_rudder_rate_rps: float
+    max_shaft_rpm: float
+    max_speed_mps: float
+
+
+@dataclass(frozen=True, slots=True)
+class ScenarioContext:
+    """Given to ``Stack.reset`` once per run: the static chart, the goal and the ship's limits."""
+
+    name: str
+    dt_s: float
+    duration_s: float
+    goal_m: np.ndarray
+    cruise_speed_mps: float
+    own_ship: ShipParticulars
+    min_ukc_m: float
+    occupancy: OccupancyGrid | None  # None: open sea, no static obstacles
+    radar_scan_period_s: float
+    radar_max_range_m: float
+    seed: int
+
+
+@dataclass(slots=True)
+class OwnShipReading:
+    """Own-ship navigation sensors at one step (noisy): GNSS, gyro compass, speed log, feedback."""
+
+    t_s: float
+    position_m: np.ndarray  # GNSS [east, north]
+    sog_mps: float  # GNSS speed over ground
+    cog_rad: float  # GNSS course over ground (compass)
+    heading_rad: float  # gyro compass
+    yaw_rate_rps: float  # rate gyro (clockwise positive)
+    speed_mps: float  # speed log, through water, along the bow
+    rudder_rad: float  # rudder angle feedback (starboard positive)
+    shaft_rpm: float  # shaft speed feedback
+
+
+@dataclass(slots=True)
+class RadarDetections:
+    """One radar scan as the stack sees it (no truth labels; clutter is indistinguishable).
+
+    All arrays have one entry per detection. ``bearing_rad`` is relative to the own bow
+    (clockwise positive), measured from the antenna. ``velocity_mps`` is the radar's own
+    estimate from a sliding window over recent positions of that echo ([east, north]; NaN until
+    the window is filled). The sigmas are the radar's stated accuracy for each detection.
+    """
+
+    t_s: float
+    range_m: np.ndarray
+    bearing_rad: np.ndarray
+    range_rate_mps: np.ndarray
+    velocity_mps: np.ndarray  # (D, 2)
+    sigma_range_m: np.ndarray
+    sigma_bearing_rad: np.ndarray
+    sigma_velocity_mps: np.ndarray
+    snr_db: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.range_m.shape[0])
+
+
+@dataclass(slots=True)
+class Observation:
+    """Everything the stack receives at one step."""
+
+    t_s: float
+    own: OwnShipReading
+    radar: RadarDetections | None  # a new scan completed this step, else None
+
+
+@dataclass(slots=True)
+class Command:
+    """Actuator demands. The world saturates them to the ship's limits."""
+
+    rudder_rad: float  # starboard positive
+    shaft_rpm: float
+
+
+@dataclass(slots=True)
+class TrackReport:
+    """One fused track: state [east, north, v_east, v_north] with its 4x4 covariance."""
+
+    track_id: int
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    covariance: np.ndarray
+    confirmed: bool
+    tcpa_s: float
+    dcpa_m: float
+    dcpa_sigma_m: float
+    encounter: str = "none"  # one of ENCOUNTERS
+
+
+@dataclass(slots=True)
+class Telemetry:
+    """What the stack reports after each step; the harness records it and scores desired vs actual.
+
+    ``tracks_updated`` is True on steps where ``tracks`` changed (the harness samples tracks only
+    then). ``global_path_m`` and ``reroute_m`` are (P, 2) waypoint arrays; replace the array object
+    when the plan changes (the harness compares identity to log changes). ``reroute_m`` is empty
+    when no avoidance manoeuvre is active.
+    """
+
+    desired_heading_rad: float
+    desired_speed_mps: float
+    ca_active: bool
+    own_position_m: np.ndarray
+    own_heading_rad: float
+    tracks: tuple[TrackReport, ...] = ()
+    tracks_updated: bool = False
+    global_path_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    reroute_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+
+
+@runtime_checkable
+class Stack(Protocol):
+    """An autonomy stack under test.
+
+    ``reset`` is called once before the first step with the static scenario context; ``step``
+    once per ``dt_s`` with the observation and must return a command; ``telemetry`` right after
+    each ``step``.
+    """
+
+    def reset(self, context: ScenarioContext) -> None: ...
+
+    def step(self, observation: Observation) -> Command: ...
+
+    def telemetry(self) -> Telemetry: ...
