@@ -1,1 +1,20 @@
-"""pytest-mass: a verification-and-validation harness for Maritime Autonomous Surface Ships."""
+"""pytest-mass: a verification-and-validation harness for Maritime Autonomous Surface Ships.
+
+Public API: :func:`load_scenario`, :func:`run` (returns a :class:`RunResult`), the error types,
+and the stack seam in :mod:`pytest_mass.interfaces`. The pytest plugin lives in
+:mod:`pytest_mass.plugin` and is registered through the ``pytest11`` entry point.
+"""
+
+from .errors import MassError, PortError, ProfileError, ScenarioError, SimulationError
+from .scenario import Scenario, load_scenario
+
+__all__ = ["MassError", "PortError", "ProfileError", "RunResult", "Scenario", "ScenarioError",
+           "SimulationError", "load_scenario", "run"]
+
+
+def __getattr__(name: str):  # lazy: importing the plugin must not pull in the whole world
+    if name in ("run", "RunResult"):
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(name)

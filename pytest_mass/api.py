@@ -1,0 +1,147 @@
+"""The public Python API: ``load_scenario`` and ``run``, for users' own tests, notebooks and campaigns.
+
+>>> import pytest_mass
+>>> sc = pytest_mass.load_scenario("scenarios/imazu/imazu_12.yaml")
+>>> res = pytest_mass.run(sc, weather="severe")
+>>> res.passed, res.pis["mpd_m"]
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import MassError
+from .interfaces import Stack
+from .pis import compute_pis
+from .radar import RadarProfile
+from .radar import load_profile as load_radar_profile
+from .scenario import Scenario, load_scenario
+from .thresholds import Verdict, evaluate, format_table
+from .trace import Trace
+from .weather import Weather
+from .weather import load_profile as load_weather_profile
+
+DEFAULT_STACK = "stack.baseline:BaselineStack"
+
+
+def derive_seed(base_seed: int, item_id: str) -> int:
+    """A stable 63-bit seed from a base seed and an item id (BLAKE2b, not Python's salted ``hash``)."""
+    digest = hashlib.blake2b(f"{int(base_seed)}:{item_id}".encode(), digest_size=8).digest()
+    return int.from_bytes(digest, "little") & (2**63 - 1)
+
+
+def item_id_for(scenario_name: str, weather_name: str, radar_name: str) -> str:
+    """The pytest item id of a scenario under one weather and radar, e.g. ``imazu_05[severe-nominal]``."""
+    return f"{scenario_name}[{weather_name}-{radar_name}]"
+
+
+def load_stack(spec: str | type | Stack | None = None) -> Stack:
+    """A stack instance from ``module:attr`` (a class or zero-argument factory), a class, or an instance."""
+    spec = spec or DEFAULT_STACK
+    if isinstance(spec, str):
+        mod_name, sep, attr = spec.partition(":")
+        if not sep or not mod_name or not attr:
+            raise MassError(f"--mass-stack must look like 'module:attr', got '{spec}'")
+        try:
+            obj: Any = getattr(importlib.import_module(mod_name), attr)
+        except (ImportError, AttributeError) as exc:
+            raise MassError(f"cannot load stack '{spec}': {exc}") from None
+    else:
+        obj = spec
+    stack = obj() if callable(obj) and not isinstance(obj, Stack) else obj
+    if not isinstance(stack, Stack):
+        raise MassError(f"stack '{spec}' does not implement the Stack protocol (reset, step, telemetry)")
+    return stack
+
+
+@dataclass
+class RunResult:
+    """Outcome of one run: PIs, verdicts against the thresholds, and the full time series."""
+
+    scenario: Scenario
+    item_id: str
+    weather: Weather
+    radar: RadarProfile
+    seed: int
+    trace: Trace
+    pis: dict[str, float | bool | int]
+    verdicts: list[Verdict]
+    wall_time_s: float
+    rrd_path: Path | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        return all(v.passed for v in self.verdicts)
+
+    @property
+    def violations(self) -> list[str]:
+        return [f"{v.key} = {v.value_text()} violates {v.threshold}" for v in self.verdicts if not v.passed]
+
+    def table(self) -> str:
+        """The PI table (PI, value, threshold, verdict), unchecked PIs as 'info'."""
+        return format_table(self.verdicts, self.pis)
+
+    def summary(self) -> dict[str, Any]:
+        """One JSON-friendly record (the ``--mass-report`` line)."""
+        def plain(v: Any) -> Any:
+            if isinstance(v, float) and v != v:
+                return "nan"
+            if isinstance(v, float) and v in (float("inf"), float("-inf")):
+                return "inf" if v > 0 else "-inf"
+            return v
+
+        return {"id": self.item_id, "scenario": self.scenario.name, "weather": self.weather.name,
+                "radar": self.radar.name, "seed": self.seed, "passed": self.passed,
+                "violations": self.violations, "pis": {k: plain(v) for k, v in self.pis.items()},
+                "wall_time_s": round(self.wall_time_s, 4), "rrd": str(self.rrd_path) if self.rrd_path else None}
+
+
+def _weather(ref: str | Weather | None, sc: Scenario) -> Weather:
+    if isinstance(ref, Weather):
+        return ref
+    return load_weather_profile(ref or sc.weather, relative_to=sc.base_dir if ref is None else None)
+
+
+def _radar(ref: str | RadarProfile | None, sc: Scenario) -> RadarProfile:
+    if isinstance(ref, RadarProfile):
+        return ref
+    return load_radar_profile(ref or sc.radar, relative_to=sc.base_dir if ref is None else None)
+
+
+def run(scenario: Scenario | str | Path | Mapping[str, Any], *, weather: str | Weather | None = None,
+        radar: str | RadarProfile | None = None, seed: int | None = None, rrd_path: str | Path | None = None,
+        stack: str | type | Stack | None = None, item_id: str | None = None,
+        base_seed: int | None = None) -> RunResult:
+    """Run one scenario in closed loop and judge it.
+
+    ``weather``/``radar``: a profile name, a path or a loaded profile (default: the scenario's).
+    ``seed``: the run's seed; by default derived from ``base_seed`` (default the scenario's ``seed``)
+    and the item id, exactly as the pytest plugin does. ``rrd_path``: write a Rerun recording there.
+    ``stack``: the stack under test (default the baseline).
+    """
+    from .runner import simulate
+
+    sc = load_scenario(scenario)
+    w, rp = _weather(weather, sc), _radar(radar, sc)
+    item_id = item_id or item_id_for(sc.name, w.name, rp.name)
+    if seed is None:
+        seed = derive_seed(sc.seed if base_seed is None else base_seed, item_id)
+    stack_obj = load_stack(stack)
+    t0 = time.perf_counter()
+    trace = simulate(sc, w, rp, seed, stack_obj)
+    pis = compute_pis(trace, goal_m=sc.own_ship.goal_m, goal_radius_m=sc.own_ship.goal_radius_m)
+    verdicts = evaluate(list(sc.thresholds), pis)
+    result = RunResult(scenario=sc, item_id=item_id, weather=w, radar=rp, seed=seed, trace=trace, pis=pis,
+                       verdicts=verdicts, wall_time_s=time.perf_counter() - t0)
+    if rrd_path is not None:
+        from .recording import record_result
+
+        result.rrd_path = record_result(result, Path(rrd_path))
+    return result

@@ -1,0 +1,267 @@
+"""The pytest plugin: YAML scenarios collected as items, run in closed loop, gated on PI thresholds.
+
+Registered through the ``pytest11`` entry point (no conftest needed). A YAML file is a scenario
+when it lies under a configured scenario folder (ini ``mass_scenario_dirs``, default
+``scenarios``) or is named on the command line; each scenario becomes one item per (weather,
+radar) pair, with the id ``<name>[<weather>-<radar>]``. Structure after Tavern's YAML items
+(``tavern/_core/pytest/file.py``, ``item.py``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from . import _paths
+from .errors import MassError
+
+RRD_DEFAULT = "mass-rrd"
+_NAMES = pytest.StashKey[dict]()
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    g = parser.getgroup("mass", "pytest-mass: maritime autonomy scenarios")
+    g.addoption("--weather", metavar="NAME|PATH|all", default=None,
+                help="weather profile for every scenario: a name under weather_profiles/, a path to a "
+                     "profile file, or 'all' to run each scenario under every profile found "
+                     "(default: each scenario's own 'weather').")
+    g.addoption("--radar", metavar="NAME|PATH|all", default=None,
+                help="radar profile for every scenario: a name under radar_profiles/, a path, or 'all' "
+                     "(default: each scenario's own 'radar').")
+    g.addoption("--mass-seed", metavar="N", type=int, default=None,
+                help="base seed for every item (default: the scenario's 'seed'); each item's seed is "
+                     "derived from it and a stable hash of the item id.")
+    g.addoption("--rrd-dir", metavar="DIR", default=RRD_DEFAULT,
+                help=f"folder for the Rerun recordings, one .rrd per item (default: {RRD_DEFAULT}/).")
+    g.addoption("--no-rrd", action="store_true", default=False, help="do not write Rerun recordings.")
+    g.addoption("--mass-stack", metavar="MODULE:ATTR", default=None,
+                help="the autonomy stack under test: a class or zero-argument factory implementing "
+                     "pytest_mass.interfaces.Stack (default: stack.baseline:BaselineStack).")
+    g.addoption("--mass-report", metavar="PATH", default=None,
+                help="write a JSON-lines report, one line per item: id, weather, radar, seed, every PI, "
+                     "pass/fail, wall time and .rrd path.")
+    g.addoption("--mass-merge", metavar="PATH", default=None,
+                help="also write one merged .rrd holding every item of the session.")
+    parser.addini("mass_scenario_dirs", type="paths", default=[],
+                  help="folders whose YAML files are scenarios (default: scenarios).")
+
+
+def _profile_refs(config: pytest.Config, kind: str) -> list[Any] | None:
+    """Resolve --weather/--radar into loaded profiles (None: use each scenario's own)."""
+    value = config.getoption(kind)
+    if value is None:
+        return None
+    if kind == "weather":
+        from .weather import available_profiles, load_profile
+    else:
+        from .radar import available_profiles, load_profile
+    names = available_profiles() if value == "all" else [value]
+    try:
+        return [load_profile(n) for n in names]
+    except MassError as exc:
+        raise pytest.UsageError(f"--{kind} {value}: {exc}") from None
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "mass: a pytest-mass scenario item")
+    _paths.add_root(config.rootpath)
+    config.stash[_NAMES] = {}
+    if not hasattr(config, "workerinput"):
+        config.pluginmanager.register(MassSession(config), "mass-session")
+    if not config.getoption("no_rrd") and not hasattr(config, "workerinput"):
+        rrd_dir = Path(config.getoption("rrd_dir"))
+        try:
+            rrd_dir.mkdir(parents=True, exist_ok=True)
+            probe = rrd_dir / f".write-test-{os.getpid()}"
+            probe.write_bytes(b"")
+            probe.unlink()
+        except OSError as exc:
+            raise pytest.UsageError(f"--rrd-dir {rrd_dir}: not writable ({exc.strerror or exc}); "
+                                    "pass a writable folder or --no-rrd") from None
+
+
+def _scenario_dirs(config: pytest.Config) -> list[Path]:
+    dirs = config.getini("mass_scenario_dirs") or [config.rootpath / "scenarios"]
+    return [Path(d).resolve() for d in dirs]
+
+
+def _explicit_args(config: pytest.Config) -> set[Path]:
+    out = set()
+    for arg in config.args:
+        p = Path(arg.split("::")[0])
+        if p.suffix in (".yaml", ".yml"):
+            out.add((config.invocation_params.dir / p).resolve())
+    return out
+
+
+def pytest_collect_file(file_path: Path, parent: pytest.Collector) -> pytest.Collector | None:
+    if file_path.suffix not in (".yaml", ".yml"):
+        return None
+    config = parent.config
+    p = file_path.resolve()
+    if p in _explicit_args(config) or any(d in p.parents for d in _scenario_dirs(config)):
+        if p.name.startswith(("_", ".")) or p.name.lower() in ("readme.yaml",):
+            return None
+        return ScenarioFile.from_parent(parent, path=file_path)
+    return None
+
+
+class ScenarioFile(pytest.File):
+    """One scenario YAML file: yields one item per (weather, radar) pair."""
+
+    def collect(self):
+        from .scenario import load_scenario
+
+        sc = load_scenario(self.path)
+        names = self.config.stash[_NAMES]
+        if sc.name in names and names[sc.name] != self.path:
+            raise MassError(f"scenario name '{sc.name}' is already used by {names[sc.name]}; names must be "
+                            "unique across the session", file=self.path, line=sc.line_of("name"), field="name")
+        names[sc.name] = self.path
+        weathers = _profile_refs(self.config, "weather") or [None]
+        radars = _profile_refs(self.config, "radar") or [None]
+        from .api import _radar, _weather
+
+        for w in weathers:
+            for r in radars:
+                wp, rp = _weather(w, sc), _radar(r, sc)
+                item = ScenarioItem.from_parent(self, name=f"{sc.name}[{wp.name}-{rp.name}]",
+                                                scenario=sc, weather=wp, radar=rp)
+                item.add_marker("mass")
+                for m in sc.markers:
+                    self.config.addinivalue_line("markers", f"{m}: declared by a pytest-mass scenario")
+                    item.add_marker(m)
+                yield item
+
+    def repr_failure(self, excinfo, style=None):  # type: ignore[override]
+        if isinstance(excinfo.value, MassError):
+            return str(excinfo.value)
+        return super().repr_failure(excinfo, style=style)
+
+
+class ScenarioFailure(Exception):
+    """An item violated one or more PI thresholds."""
+
+    def __init__(self, result: Any) -> None:
+        self.result = result
+        super().__init__("; ".join(result.violations))
+
+
+class ScenarioItem(pytest.Item):
+    """One scenario under one weather and one radar profile."""
+
+    def __init__(self, *, scenario: Any, weather: Any, radar: Any, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.scenario = scenario
+        self.weather = weather
+        self.radar = radar
+        self.result: Any = None
+
+    def runtest(self) -> None:
+        from .api import run
+
+        cfg = self.config
+        rrd_path = None
+        if not cfg.getoption("no_rrd"):
+            from .recorder import recording_path
+
+            rrd_path = recording_path(Path(cfg.getoption("rrd_dir")), self.name)
+        self.result = run(self.scenario, weather=self.weather, radar=self.radar, rrd_path=rrd_path,
+                          stack=cfg.getoption("mass_stack"), item_id=self.name,
+                          base_seed=cfg.getoption("mass_seed"))
+        for key, value in self.result.pis.items():
+            self.user_properties.append((f"pi.{key}", _plain(value)))
+        self.user_properties.append(("mass.seed", str(self.result.seed)))
+        if self.result.rrd_path:
+            self.user_properties.append(("mass.rrd", str(self.result.rrd_path)))
+        if not self.result.passed:
+            raise ScenarioFailure(self.result)
+
+    def repr_failure(self, excinfo, style=None):  # type: ignore[override]
+        exc = excinfo.value
+        if isinstance(exc, ScenarioFailure):
+            res = exc.result
+            text = [f"scenario {self.name} violated {len(res.violations)} threshold(s) "
+                    f"(seed {res.seed}, {res.wall_time_s:.2f} s wall):", "", res.table(), ""]
+            text.append(f"recording: {res.rrd_path}" if res.rrd_path else "recording: (disabled by --no-rrd)")
+            return "\n".join(text)
+        if isinstance(exc, MassError):
+            return str(exc)
+        return super().repr_failure(excinfo, style=style)
+
+    def reportinfo(self):
+        return self.path, 0, f"scenario {self.name}"
+
+
+def _plain(value: Any) -> float | int | bool | str:
+    """Plain Python scalars only (numpy scalars break pytest-xdist's serialisation)."""
+    if isinstance(value, bool | int | str):
+        return value
+    return float(value)
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
+    report = yield
+    if isinstance(item, ScenarioItem) and report.when == "call" and item.result is not None:
+        report.mass_summary = item.result.summary()
+    return report
+
+
+class MassSession:
+    """Per-session state on the controller: collects item summaries (also from xdist workers,
+    whose reports carry ``mass_summary``), prints the PI summary, writes the report and merge."""
+
+    def __init__(self, config: pytest.Config) -> None:
+        self.config = config
+        self.summaries: list[dict] = []
+
+    def pytest_runtest_logreport(self, report: pytest.TestReport) -> None:
+        summary = getattr(report, "mass_summary", None)
+        if summary is not None and report.when == "call":
+            self.summaries.append(summary)
+
+    def rows(self) -> list[dict]:
+        return sorted(self.summaries, key=lambda s: s["id"])
+
+    def pytest_terminal_summary(self, terminalreporter) -> None:
+        rows = self.rows()
+        if not rows:
+            return
+        tr = terminalreporter
+        tr.section("pytest-mass: key PIs")
+        tr.write_line(f"{'item':<40} {'verdict':<7} {'MPD m':>8} {'hull m':>7} {'RMSE v':>7} {'RMSE hdg':>8} "
+                      f"{'CA':>3} {'chat':>4} {'ground':>6} {'goal s':>7} {'wall s':>6}")
+
+        def num(v: Any, fmt: str) -> str:
+            return format(v, fmt) if isinstance(v, int | float) and not isinstance(v, bool) else str(v)
+
+        for s in rows:
+            p = s["pis"]
+            tr.write_line(f"{s['id']:<40} {'pass' if s['passed'] else 'FAIL':<7} {num(p.get('mpd_m'), '8.0f')} "
+                          f"{num(p.get('mpd_hull_m'), '7.0f')} {num(p.get('rmse_speed_mps'), '7.2f')} "
+                          f"{num(p.get('rmse_heading_deg'), '8.2f')} {p.get('ca_triggers', ''):>3} "
+                          f"{p.get('ca_chatter', ''):>4} {'yes' if p.get('grounded') else 'no':>6} "
+                          f"{num(p.get('time_to_goal_s'), '7.0f')} {s['wall_time_s']:6.2f}")
+        for s in rows:
+            if not s["passed"] and s.get("rrd"):
+                tr.write_line(f"FAILED {s['id']}: open the recording with  rerun {s['rrd']}")
+
+    def pytest_sessionfinish(self, session: pytest.Session) -> None:
+        rows = self.rows()
+        report = self.config.getoption("mass_report")
+        if report:
+            Path(report).parent.mkdir(parents=True, exist_ok=True)
+            with open(report, "w", encoding="utf-8") as fh:
+                for s in rows:
+                    fh.write(json.dumps(s, sort_keys=True) + "\n")
+        merge = self.config.getoption("mass_merge")
+        paths = [Path(s["rrd"]) for s in rows if s.get("rrd") and Path(s["rrd"]).exists()]
+        if merge and paths:
+            from .recorder import merge_recordings
+
+            merge_recordings(paths, Path(merge))

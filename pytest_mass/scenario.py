@@ -1,0 +1,353 @@
+"""Scenario format v1: schema, line-aware loading and validation.
+
+A scenario is a YAML mapping (see ``scenarios/README.md`` for the full format). Loading never
+raises anything but :class:`~pytest_mass.errors.ScenarioError`, which names the file, the line and
+the field path and says what is allowed; YAML is parsed with a safe loader only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import MassError, ScenarioError, suggest
+from .pis import PI_DEFS
+from .thresholds import Threshold
+from .yamlio import LineMap, load_yaml_file
+
+SCHEMA_VERSION = 1
+MODELS = ("s175",)
+DEFAULT_DT_S = 0.1
+MAX_DURATION_S = 6 * 3600.0
+DEFAULT_GOAL_RADIUS_M = 200.0
+
+TOP_FIELDS = ("version", "name", "description", "port", "origin", "duration_s", "dt_s", "seed", "weather",
+              "radar", "own_ship", "targets", "expect", "markers")
+OWN_FIELDS = ("model", "position_m", "heading_deg", "speed_mps", "goal_m", "goal_radius_m", "draft_m",
+              "min_ukc_m", "sensors")
+TARGET_FIELDS = ("id", "model", "position_m", "heading_deg", "speed_mps", "waypoints_m")
+REQUIRED_TOP = ("duration_s", "own_ship")
+
+
+@dataclass(frozen=True)
+class OwnShipSpec:
+    model: str
+    position_m: tuple[float, float]
+    heading_deg: float
+    speed_mps: float
+    goal_m: tuple[float, float]
+    goal_radius_m: float
+    draft_m: float | None
+    min_ukc_m: float
+    sensors: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    id: str
+    model: str
+    position_m: tuple[float, float]
+    heading_deg: float
+    speed_mps: float
+    waypoints_m: tuple[tuple[float, float], ...] = ()
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. ``source`` is the file it came from (None for a mapping)."""
+
+    name: str
+    description: str
+    port: str
+    origin: tuple[float, float] | None  # (lat_deg, lon_deg)
+    duration_s: float
+    dt_s: float
+    seed: int
+    weather: str
+    radar: str
+    own_ship: OwnShipSpec
+    targets: tuple[TargetSpec, ...]
+    thresholds: tuple[Threshold, ...]
+    markers: tuple[str, ...]
+    source: Path | None = None
+    raw: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
+    lines: LineMap = field(default_factory=LineMap, repr=False, compare=False)
+
+    @property
+    def base_dir(self) -> Path | None:
+        """Folder that relative profile paths in this scenario resolve against."""
+        return self.source.parent if self.source is not None else None
+
+    def line_of(self, field_path: str) -> int | None:
+        return self.lines.line_of(field_path)
+
+
+class _Validator:
+    """Field checks that raise ScenarioError with file, line and field path."""
+
+    def __init__(self, file: Path | None, lines: LineMap) -> None:
+        self.file = file
+        self.lines = lines
+
+    def fail(self, path: str, message: str) -> None:
+        raise ScenarioError(message, file=self.file, line=self.lines.line_of(path), field=path or None)
+
+    def mapping(self, value: Any, path: str, allowed: tuple[str, ...]) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            self.fail(path, f"must be a mapping, got {type(value).__name__}")
+        for key in value:
+            if not isinstance(key, str) or key not in allowed:
+                self.fail(_join(path, key), f"unknown field '{key}'{suggest(str(key), allowed)}; "
+                          f"allowed: {', '.join(allowed)}")
+        return value
+
+    def number(self, value: Any, path: str, *, lo: float | None = None, hi: float | None = None,
+               lo_open: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(path, f"must be a number, got {type(value).__name__} {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            self.fail(path, f"must be finite, got {value!r}")
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            rng = f"> {lo:g}" if lo_open else f">= {lo:g}"
+            self.fail(path, f"must be {rng}" + (f" and <= {hi:g}" if hi is not None else "") + f", got {v:g}")
+        if hi is not None and v > hi:
+            self.fail(path, f"must be <= {hi:g}" + (f" and >= {lo:g}" if lo is not None else "") + f", got {v:g}")
+        return v
+
+    def integer(self, value: Any, path: str, lo: int = 0) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(path, f"must be an integer, got {type(value).__name__} {value!r}")
+        if value < lo:
+            self.fail(path, f"must be >= {lo}, got {value}")
+        return int(value)
+
+    def string(self, value: Any, path: str, choices: tuple[str, ...] | None = None) -> str:
+        if not isinstance(value, str) or not value.strip():
+            self.fail(path, f"must be a non-empty string, got {type(value).__name__} {value!r}")
+        if choices is not None and value not in choices:
+            self.fail(path, f"unknown value '{value}'{suggest(value, choices)}; allowed: {', '.join(choices)}")
+        return value
+
+    def point(self, value: Any, path: str) -> tuple[float, float]:
+        if not isinstance(value, list) or len(value) != 2:
+            self.fail(path, f"must be a list [east_m, north_m], got {value!r}")
+        return (self.number(value[0], f"{path}[0]"), self.number(value[1], f"{path}[1]"))
+
+    def boolean(self, value: Any, path: str) -> bool:
+        if not isinstance(value, bool):
+            self.fail(path, f"must be true or false, got {value!r}")
+        return value
+
+
+def _join(path: str, key: Any) -> str:
+    return f"{path}.{key}" if path else str(key)
+
+
+def max_speed_mps(model: str) -> float:
+    """Largest steady speed of a model (from the vessel module), used to bound scenario speeds."""
+    from .vessels import S175_PARTICULARS
+
+    return float(S175_PARTICULARS.max_speed_mps)
+
+
+def _threshold(v: _Validator, value: Any, path: str, key: str, kind: str) -> Threshold:
+    if kind == "bool":
+        return Threshold(key, equals=v.boolean(value, path))
+    if not isinstance(value, dict) or not value:
+        v.fail(path, f"must be {{min: x}}, {{max: x}} or {{min: x, max: y}}, got {value!r}")
+    v.mapping(value, path, ("min", "max"))
+    lo = v.number(value["min"], f"{path}.min") if "min" in value else None
+    hi = v.number(value["max"], f"{path}.max") if "max" in value else None
+    if lo is not None and hi is not None and lo > hi:
+        v.fail(path, f"min ({lo:g}) is greater than max ({hi:g})")
+    return Threshold(key, min=lo, max=hi)
+
+
+def _expect(v: _Validator, data: Any, target_ids: list[str]) -> tuple[Threshold, ...]:
+    if data is None:
+        return ()
+    v.mapping(data, "expect", tuple(PI_DEFS))
+    out: list[Threshold] = []
+    for name, value in data.items():
+        d = PI_DEFS[name]
+        path = f"expect.{name}"
+        per_target = d.per_target and isinstance(value, dict) and value and not set(value) <= {"min", "max"}
+        if per_target:
+            for tid, sub in value.items():
+                if tid not in target_ids:
+                    v.fail(f"{path}.{tid}", f"unknown target '{tid}'{suggest(str(tid), target_ids)}; "
+                           f"targets: {', '.join(target_ids) or '(none)'}")
+                out.append(_threshold(v, sub, f"{path}.{tid}", f"{name}.{tid}", d.kind))
+        else:
+            out.append(_threshold(v, value, path, name, d.kind))
+    return tuple(out)
+
+
+def _check_profile(v: _Validator, kind: str, ref: str, base: Path | None, path: str) -> None:
+    """Unknown profile names list the available ones; profile file errors pass through."""
+    if kind == "weather":
+        from .weather import available_profiles, load_profile
+    else:
+        from .radar import available_profiles, load_profile
+    try:
+        load_profile(ref, relative_to=base)
+    except MassError as exc:
+        if exc.file is None or "/" not in ref and not ref.endswith((".yaml", ".yml")):
+            v.fail(path, f"unknown {kind} profile '{ref}'{suggest(ref, available_profiles())}; "
+                   f"available: {', '.join(available_profiles())} (or a path to a profile file)")
+        raise
+
+
+def _check_water(v: _Validator, sc_port: str, origin: tuple[float, float] | None,
+                 ships: list[tuple[str, tuple[float, float], float | None]]) -> None:
+    """Positions must lie inside the port, on water deep enough for a ship's draft."""
+    from .ports import available_ports, load_port
+
+    try:
+        port = load_port(sc_port)
+    except MassError:
+        v.fail("port", f"unknown port '{sc_port}'{suggest(sc_port, available_ports())}; "
+               f"available: {', '.join(available_ports())}")
+    if port.is_open_sea:
+        return
+    assert origin is not None
+    chart = port.local(*origin)
+    for path, (e, n), draft in ships:
+        depth = float(chart.depth_m(np.array([e]), np.array([n]))[0])
+        if math.isnan(depth):
+            v.fail(path, f"position ({e:g}, {n:g}) m lies outside port '{sc_port}' "
+                   f"(bounds lat {port.bounds[0]}..{port.bounds[1]}, lon {port.bounds[2]}..{port.bounds[3]})")
+        if depth < 0:
+            v.fail(path, f"position ({e:g}, {n:g}) m is on land in port '{sc_port}'")
+        if draft is not None and depth < draft:
+            v.fail(path, f"position ({e:g}, {n:g}) m has {depth:.1f} m of water, shallower than the draft {draft:g} m")
+
+
+def validate(data: Any, *, file: Path | None = None, lines: LineMap | None = None,
+             check_world: bool = True) -> Scenario:
+    """Validate a parsed scenario mapping; ``check_world`` also checks profiles and port water."""
+    lines = lines or LineMap()
+    v = _Validator(file, lines)
+    if data is None:
+        v.fail("", "the scenario file is empty; it must be a mapping with at least duration_s and own_ship")
+    top = v.mapping(data, "", TOP_FIELDS)
+    for key in REQUIRED_TOP:
+        if key not in top:
+            v.fail(key, f"missing required field '{key}'")
+    if "version" in top and top["version"] != SCHEMA_VERSION:
+        v.fail("version", f"unsupported scenario version {top['version']!r}; this harness reads version {SCHEMA_VERSION}")
+    default_name = file.stem if file is not None else "scenario"
+    name = v.string(top.get("name", default_name), "name")
+    if not all(c.isalnum() or c in "_-." for c in name):
+        v.fail("name", f"'{name}' may only contain letters, digits, '_', '-' and '.'")
+    description = str(top.get("description", ""))
+    port = v.string(top.get("port", "open_sea"), "port")
+    origin = None
+    if "origin" in top:
+        o = v.mapping(top["origin"], "origin", ("lat", "lon"))
+        for k in ("lat", "lon"):
+            if k not in o:
+                v.fail(f"origin.{k}", f"missing required field '{k}'")
+        origin = (v.number(o["lat"], "origin.lat", lo=-90, hi=90), v.number(o["lon"], "origin.lon", lo=-180, hi=180))
+    elif port != "open_sea":
+        v.fail("origin", f"missing required field 'origin' (port '{port}' needs the geodetic origin of the local frame)")
+    duration = v.number(top["duration_s"], "duration_s", lo=0, hi=MAX_DURATION_S, lo_open=True)
+    dt = v.number(top.get("dt_s", DEFAULT_DT_S), "dt_s", lo=0, hi=1.0, lo_open=True)
+    if duration / dt > 2_000_000:
+        v.fail("dt_s", f"duration_s / dt_s = {duration / dt:.0f} steps is too many (at most 2,000,000)")
+    seed = v.integer(top.get("seed", 0), "seed")
+    weather = v.string(top.get("weather", "ideal"), "weather")
+    radar = v.string(top.get("radar", "nominal"), "radar")
+
+    # own ship
+    os_ = v.mapping(top["own_ship"], "own_ship", OWN_FIELDS)
+    for key in ("position_m", "heading_deg", "speed_mps", "goal_m"):
+        if key not in os_:
+            v.fail(f"own_ship.{key}", f"missing required field '{key}'")
+    model = v.string(os_.get("model", "s175"), "own_ship.model", MODELS)
+    vmax = max_speed_mps(model)
+    own = OwnShipSpec(
+        model=model,
+        position_m=v.point(os_["position_m"], "own_ship.position_m"),
+        heading_deg=v.number(os_["heading_deg"], "own_ship.heading_deg", lo=-360, hi=360) % 360.0,
+        speed_mps=v.number(os_["speed_mps"], "own_ship.speed_mps", lo=0, hi=round(vmax, 2)),
+        goal_m=v.point(os_["goal_m"], "own_ship.goal_m"),
+        goal_radius_m=v.number(os_.get("goal_radius_m", DEFAULT_GOAL_RADIUS_M), "own_ship.goal_radius_m",
+                               lo=0, hi=5000, lo_open=True),
+        draft_m=v.number(os_["draft_m"], "own_ship.draft_m", lo=0, hi=25, lo_open=True) if "draft_m" in os_ else None,
+        min_ukc_m=v.number(os_.get("min_ukc_m", 1.0), "own_ship.min_ukc_m", lo=0, hi=50),
+        sensors=os_.get("sensors") or {},
+    )
+    if own.sensors:
+        from .sensors import OwnSensorConfig
+
+        OwnSensorConfig.from_mapping(own.sensors, file=file, lines=lines, prefix="own_ship.sensors")
+
+    # targets
+    raw_targets = top.get("targets", []) or []
+    if not isinstance(raw_targets, list):
+        v.fail("targets", f"must be a list of target ships, got {type(raw_targets).__name__}")
+    targets: list[TargetSpec] = []
+    seen: dict[str, int] = {}
+    for i, tr in enumerate(raw_targets):
+        p = f"targets[{i}]"
+        t = v.mapping(tr, p, TARGET_FIELDS)
+        for key in ("id", "position_m", "heading_deg", "speed_mps"):
+            if key not in t:
+                v.fail(f"{p}.{key}", f"missing required field '{key}'")
+        tid = v.string(str(t["id"]) if isinstance(t["id"], int) else t["id"], f"{p}.id")
+        if tid in seen:
+            v.fail(f"{p}.id", f"duplicate target id '{tid}' (also targets[{seen[tid]}])")
+        seen[tid] = i
+        tmodel = v.string(t.get("model", "s175"), f"{p}.model", MODELS)
+        wps = t.get("waypoints_m", []) or []
+        if not isinstance(wps, list):
+            v.fail(f"{p}.waypoints_m", "must be a list of [east_m, north_m] points")
+        targets.append(TargetSpec(
+            id=tid, model=tmodel,
+            position_m=v.point(t["position_m"], f"{p}.position_m"),
+            heading_deg=v.number(t["heading_deg"], f"{p}.heading_deg", lo=-360, hi=360) % 360.0,
+            speed_mps=v.number(t["speed_mps"], f"{p}.speed_mps", lo=0, hi=round(max_speed_mps(tmodel), 2)),
+            waypoints_m=tuple(v.point(w, f"{p}.waypoints_m[{j}]") for j, w in enumerate(wps)),
+        ))
+
+    thresholds = _expect(v, top.get("expect"), [t.id for t in targets])
+    markers = top.get("markers", []) or []
+    if not isinstance(markers, list):
+        v.fail("markers", "must be a list of marker names")
+    for j, m in enumerate(markers):
+        v.string(m, f"markers[{j}]")
+        if not m.isidentifier():
+            v.fail(f"markers[{j}]", f"'{m}' is not a valid marker name (a Python identifier)")
+
+    base = file.parent if file is not None else None
+    if check_world:
+        _check_profile(v, "weather", weather, base, "weather")
+        _check_profile(v, "radar", radar, base, "radar")
+        from .vessels import S175_PARTICULARS
+
+        draft = own.draft_m or S175_PARTICULARS.draft_m
+        ships = [("own_ship.position_m", own.position_m, draft), ("own_ship.goal_m", own.goal_m, draft)]
+        ships += [(f"targets[{i}].position_m", t.position_m, None) for i, t in enumerate(targets)]
+        _check_water(v, port, origin, ships)
+
+    return Scenario(name=name, description=description, port=port, origin=origin, duration_s=duration, dt_s=dt,
+                    seed=seed, weather=weather, radar=radar, own_ship=own, targets=tuple(targets),
+                    thresholds=thresholds, markers=tuple(markers), source=file, raw=top, lines=lines)
+
+
+def load_scenario(source: str | Path | Mapping[str, Any] | Scenario, *, check_world: bool = True) -> Scenario:
+    """Load and validate a scenario from a YAML path or a mapping (or return a Scenario as is)."""
+    if isinstance(source, Scenario):
+        return source
+    if isinstance(source, Mapping):
+        return validate(dict(source), check_world=check_world)
+    path = Path(source)
+    data, lines = load_yaml_file(path, error=ScenarioError)
+    return validate(data, file=path, lines=lines, check_world=check_world)

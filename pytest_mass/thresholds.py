@@ -1,0 +1,95 @@
+"""PI thresholds: the ``expect`` block of a scenario, parsed and evaluated.
+
+Forms: ``{min: x}``, ``{max: x}``, ``{min: x, max: y}`` for numeric PIs and ``true``/``false``
+for boolean PIs. Per-target PIs (``mpd_m``, ``mpd_hull_m``) take either one threshold for every
+target or a mapping ``{V1: {min: 600}, V2: {min: 300}}``. Evaluation yields one row per checked
+value, the way CARLA ScenarioRunner's criteria report expected vs actual and the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True, slots=True)
+class PIDef:
+    """A performance indicator: its name, type, unit, whether it has per-target values, meaning."""
+
+    name: str
+    kind: str  # "float" | "bool" | "int"
+    unit: str
+    per_target: bool
+    doc: str
+
+
+@dataclass(frozen=True, slots=True)
+class Threshold:
+    """One threshold on a PI (``key`` is the PI value key, e.g. ``mpd_m`` or ``mpd_m.V1``)."""
+
+    key: str
+    min: float | None = None
+    max: float | None = None
+    equals: bool | None = None
+
+    def text(self) -> str:
+        if self.equals is not None:
+            return f"== {str(self.equals).lower()}"
+        if self.min is not None and self.max is not None:
+            return f"{self.min:g} .. {self.max:g}"
+        if self.min is not None:
+            return f">= {self.min:g}"
+        return f"<= {self.max:g}"
+
+    def holds(self, value: float | bool | int | None) -> bool:
+        if value is None:
+            return False
+        if self.equals is not None:
+            return bool(value) is self.equals
+        v = float(value)
+        if math.isnan(v):
+            return False
+        if self.min is not None and v < self.min:
+            return False
+        return not (self.max is not None and v > self.max)
+
+
+@dataclass(frozen=True, slots=True)
+class Verdict:
+    """The outcome of one threshold: PI key, actual value, threshold text, pass/fail."""
+
+    key: str
+    value: float | bool | int | None
+    threshold: str
+    passed: bool
+
+    def value_text(self) -> str:
+        v = self.value
+        if v is None:
+            return "n/a"
+        if isinstance(v, bool):
+            return str(v).lower()
+        if isinstance(v, int):
+            return str(v)
+        return f"{v:.3f}" if abs(v) < 100 else f"{v:.1f}"
+
+
+def evaluate(thresholds: list[Threshold], pis: dict[str, float | bool | int]) -> list[Verdict]:
+    """Check every threshold against the PI values; a missing value fails."""
+    return [Verdict(t.key, pis.get(t.key), t.text(), t.holds(pis.get(t.key))) for t in thresholds]
+
+
+def format_table(verdicts: list[Verdict], pis: dict[str, float | bool | int] | None = None) -> str:
+    """A fixed-width table (PI, value, threshold, verdict); unchecked PIs listed as 'info'."""
+    rows = [(v.key, v.value_text(), v.threshold, "pass" if v.passed else "FAIL") for v in verdicts]
+    checked = {v.key for v in verdicts}
+    for key, value in (pis or {}).items():
+        if key not in checked:
+            rows.append((key, Verdict(key, value, "", True).value_text(), "-", "info"))
+    header = ("PI", "value", "threshold", "verdict")
+    widths = [max(len(r[i]) for r in [header, *rows]) for i in range(4)]
+    def fmt(r: tuple[str, ...]) -> str:
+        return "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip()
+
+    out = [fmt(header), fmt(tuple("-" * w for w in widths))] + [fmt(r) for r in rows]
+    return "\n".join(out)
