@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import inspect
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -20,12 +21,10 @@ from .errors import MassError
 from .interfaces import Stack
 from .pis import compute_pis
 from .radar import RadarProfile
-from .radar import load_profile as load_radar_profile
 from .scenario import Scenario, load_scenario
 from .thresholds import Verdict, evaluate, format_table
 from .trace import Trace
 from .weather import Weather
-from .weather import load_profile as load_weather_profile
 
 DEFAULT_STACK = "stack.baseline:BaselineStack"
 
@@ -54,7 +53,8 @@ def load_stack(spec: str | type | Stack | None = None) -> Stack:
             raise MassError(f"cannot load stack '{spec}': {exc}") from None
     else:
         obj = spec
-    stack = obj() if callable(obj) and not isinstance(obj, Stack) else obj
+    # a class or a factory function is called; an instance (even a callable one) is used as is
+    stack = obj() if isinstance(obj, type) or inspect.isfunction(obj) else obj
     if not isinstance(stack, Stack):
         raise MassError(f"stack '{spec}' does not implement the Stack protocol (reset, step, telemetry)")
     return stack
@@ -104,15 +104,11 @@ class RunResult:
 
 
 def _weather(ref: str | Weather | None, sc: Scenario) -> Weather:
-    if isinstance(ref, Weather):
-        return ref
-    return load_weather_profile(ref or sc.weather, relative_to=sc.base_dir if ref is None else None)
+    return sc.profile("weather", ref)
 
 
 def _radar(ref: str | RadarProfile | None, sc: Scenario) -> RadarProfile:
-    if isinstance(ref, RadarProfile):
-        return ref
-    return load_radar_profile(ref or sc.radar, relative_to=sc.base_dir if ref is None else None)
+    return sc.profile("radar", ref)
 
 
 def run(scenario: Scenario | str | Path | Mapping[str, Any], *, weather: str | Weather | None = None,

@@ -68,8 +68,8 @@ class Scenario:
     duration_s: float
     dt_s: float
     seed: int
-    weather: str
-    radar: str
+    weather: str | Mapping[str, Any]  # a profile name or path, or an inline profile mapping
+    radar: str | Mapping[str, Any]
     own_ship: OwnShipSpec
     targets: tuple[TargetSpec, ...]
     thresholds: tuple[Threshold, ...]
@@ -85,6 +85,34 @@ class Scenario:
 
     def line_of(self, field_path: str) -> int | None:
         return self.lines.line_of(field_path)
+
+    def profile(self, kind: str, override: Any = None) -> Any:
+        """The weather or radar profile of this scenario (``override``: a name, path or loaded profile)."""
+        ref = self.weather if kind == "weather" else self.radar
+        return resolve_profile(kind, ref, source=self.source, lines=self.lines, name=self.name, override=override)
+
+
+def resolve_profile(kind: str, ref: Any, *, source: Path | None = None, lines: LineMap | None = None,
+                    name: str = "inline", override: Any = None) -> Any:
+    """Load a weather/radar profile from a name, a path (relative to the scenario file ``source``),
+    an inline mapping (field lines from ``lines``), or pass a loaded profile through."""
+    if kind == "weather":
+        from .weather import Weather as cls
+        from .weather import load_profile
+        from .weather import weather_from_mapping as from_mapping
+    else:
+        from .radar import RadarProfile as cls
+        from .radar import load_profile
+        from .radar import profile_from_mapping as from_mapping
+    if override is not None:
+        return override if isinstance(override, cls) else load_profile(override)
+    if isinstance(ref, cls):
+        return ref
+    if isinstance(ref, Mapping):
+        lines = lines or LineMap()
+        sub = LineMap({k[len(kind) + 1:]: v for k, v in lines.lines.items() if k.startswith(kind + ".")})
+        return from_mapping(dict(ref), source, sub, default_name=f"{name}_{kind}")
+    return load_profile(ref, relative_to=source.parent if source is not None else None)
 
 
 class _Validator:
@@ -189,15 +217,17 @@ def _expect(v: _Validator, data: Any, target_ids: list[str]) -> tuple[Threshold,
     return tuple(out)
 
 
-def _check_profile(v: _Validator, kind: str, ref: str, base: Path | None, path: str) -> None:
+def _check_profile(v: _Validator, kind: str, ref: str | dict, file: Path | None, lines: LineMap, path: str) -> None:
     """Unknown profile names list the available ones; profile file errors pass through."""
     if kind == "weather":
-        from .weather import available_profiles, load_profile
+        from .weather import available_profiles
     else:
-        from .radar import available_profiles, load_profile
+        from .radar import available_profiles
     try:
-        load_profile(ref, relative_to=base)
+        resolve_profile(kind, ref, source=file, lines=lines)
     except MassError as exc:
+        if isinstance(ref, dict):
+            raise
         if exc.file is None or "/" not in ref and not ref.endswith((".yaml", ".yml")):
             v.fail(path, f"unknown {kind} profile '{ref}'{suggest(ref, available_profiles())}; "
                    f"available: {', '.join(available_profiles())} (or a path to a profile file)")
@@ -262,8 +292,11 @@ def validate(data: Any, *, file: Path | None = None, lines: LineMap | None = Non
     if duration / dt > 2_000_000:
         v.fail("dt_s", f"duration_s / dt_s = {duration / dt:.0f} steps is too many (at most 2,000,000)")
     seed = v.integer(top.get("seed", 0), "seed")
-    weather = v.string(top.get("weather", "ideal"), "weather")
-    radar = v.string(top.get("radar", "nominal"), "radar")
+    weather = top.get("weather", "ideal")
+    radar = top.get("radar", "nominal")
+    for key, ref in (("weather", weather), ("radar", radar)):
+        if not isinstance(ref, dict):
+            v.string(ref, key)
 
     # own ship
     os_ = v.mapping(top["own_ship"], "own_ship", OWN_FIELDS)
@@ -326,10 +359,9 @@ def validate(data: Any, *, file: Path | None = None, lines: LineMap | None = Non
         if not m.isidentifier():
             v.fail(f"markers[{j}]", f"'{m}' is not a valid marker name (a Python identifier)")
 
-    base = file.parent if file is not None else None
     if check_world:
-        _check_profile(v, "weather", weather, base, "weather")
-        _check_profile(v, "radar", radar, base, "radar")
+        _check_profile(v, "weather", weather, file, lines, "weather")
+        _check_profile(v, "radar", radar, file, lines, "radar")
         from .vessels import S175_PARTICULARS
 
         draft = own.draft_m or S175_PARTICULARS.draft_m

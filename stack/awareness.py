@@ -1,0 +1,212 @@
+"""Situational awareness: CPA/TCPA with uncertainty, COLREG classification, the CA trigger.
+
+* CPA of two constant-velocity ships: relative position ``p = p_t - p_o``, relative velocity
+  ``w = v_t - v_o``; ``TCPA = -p.w / |w|^2``, ``DCPA = |p + w TCPA|`` (e.g. Lenart 1983; Fossen
+  2021, *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2nd ed., ch. 11).
+  The uncertainty is linearised through the *signed* miss distance ``(p x w) / |w|`` (smooth, unlike
+  ``|.|``) with an analytic Jacobian and the 4x4 track covariance.
+* COLREG classification (Rules 13-17) by the target's relative bearing from the own bow and its
+  aspect (the own ship's bearing from the target's bow), sectors as in Kuwata et al. 2014,
+  *Safe maritime autonomous navigation with COLREGS, using velocity obstacles*, IEEE JOE 39(1),
+  and Tam & Bucknall 2010: overtaking when approaching from more than 22.5 deg abaft the beam.
+* CA trigger per track with hysteresis and uncertainty awareness. DCPA/TCPA for the trigger are
+  evaluated with the own velocity *the ship would have on its route* (not the manoeuvring one), so
+  the avoidance manoeuvre itself cannot release the trigger and cause an on/off loop:
+
+  - arm when ``|DCPA| + k sigma < d_safe`` and ``0 < TCPA < t_max`` (confident threat), or, inside
+    ``t_urgent``, when ``|DCPA| - k sigma < d_safe`` (possible threat close in), for ``k_on`` scans;
+  - release only when passed (``TCPA < 0`` and the range opening) or ``|DCPA| - k sigma > d_release``
+    (``d_release > d_safe``), for ``k_off`` consecutive scans.
+
+  The encounter class is locked at activation and kept until release.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_pi(angle_rad: float) -> float:
+    return (angle_rad + math.pi) % TWO_PI - math.pi
+
+
+def cpa(p_rel_m: tuple[float, float], w_rel_mps: tuple[float, float]) -> tuple[float, float]:
+    """(TCPA s, DCPA m) of a target at relative position ``p`` moving with relative velocity ``w``.
+
+    For ``|w| ~ 0`` the range never changes: TCPA = 0 and DCPA = current range.
+    """
+    pe, pn = p_rel_m
+    we, wn = w_rel_mps
+    w2 = we * we + wn * wn
+    if w2 < 1e-12:
+        return 0.0, math.hypot(pe, pn)
+    tcpa = -(pe * we + pn * wn) / w2
+    return tcpa, math.hypot(pe + we * tcpa, pn + wn * tcpa)
+
+
+def cpa_with_sigma(own_pos_m: tuple[float, float], own_vel_mps: tuple[float, float],
+                   x_target: np.ndarray, P_target: np.ndarray) -> tuple[float, float, float, float]:
+    """(TCPA, DCPA, sigma_DCPA, sigma_TCPA) with first-order propagation of the track covariance.
+
+    Signed miss distance ``m = (pe wn - pn we)/|w|`` with gradient w.r.t. ``[pe, pn, we, wn]``:
+    ``dm/dp = [wn, -we]/|w|`` and ``dm/dw = [-pn, pe]/|w| - m w/|w|^2``;
+    ``TCPA = -(p.w)/|w|^2`` with ``dT/dp = -w/|w|^2`` and ``dT/dw = -p/|w|^2 - 2 T w/|w|^2``.
+    """
+    pe = float(x_target[0]) - own_pos_m[0]
+    pn = float(x_target[1]) - own_pos_m[1]
+    we = float(x_target[2]) - own_vel_mps[0]
+    wn = float(x_target[3]) - own_vel_mps[1]
+    w2 = we * we + wn * wn
+    if w2 < 1e-8:
+        rng = math.hypot(pe, pn)
+        sig = math.sqrt(max(0.0, float(P_target[0, 0] + P_target[1, 1]) / 2.0))
+        return 0.0, rng, sig, math.inf
+    w = math.sqrt(w2)
+    m = (pe * wn - pn * we) / w
+    tcpa = -(pe * we + pn * wn) / w2
+    g_m = np.array([wn / w, -we / w, -pn / w - m * we / w2, pe / w - m * wn / w2])
+    g_t = np.array([-we / w2, -wn / w2, -pe / w2 - 2.0 * tcpa * we / w2, -pn / w2 - 2.0 * tcpa * wn / w2])
+    P = np.asarray(P_target, float)
+    var_m = float(g_m @ P @ g_m)
+    var_t = float(g_t @ P @ g_t)
+    return tcpa, abs(m), math.sqrt(max(var_m, 0.0)), math.sqrt(max(var_t, 0.0))
+
+
+def classify_encounter(own_pos_m: tuple[float, float], own_course_rad: float,
+                       tgt_pos_m: tuple[float, float], tgt_vel_mps: tuple[float, float],
+                       head_on_sector_rad: float = math.radians(15.0),
+                       overtaking_aspect_rad: float = math.radians(112.5)) -> str:
+    """COLREG class of the situation, from the own ship's point of view (Rules 13-17).
+
+    ``beta`` = relative bearing of the target from the own bow, ``alpha`` = relative bearing of the
+    own ship from the target's bow (its aspect), both in (-pi, pi]:
+
+    * ``overtaking`` (Rule 13, own is give-way): own ship more than 22.5 deg abaft the target's
+      beam (``|alpha| > 112.5 deg``) and the target ahead of the own beam (``|beta| < 90 deg``);
+    * ``overtaken`` (Rule 13, own stands on): the target more than 22.5 deg abaft the own beam
+      (``|beta| > 112.5 deg``) and the own ship ahead of the target's beam;
+    * ``head_on`` (Rule 14): nearly reciprocal, ``|beta| < 15 deg`` and ``|alpha| < 15 deg``;
+    * ``crossing_give_way`` (Rule 15): the target on the own starboard side (``0 <= beta < 112.5``);
+    * ``crossing_stand_on`` (Rule 17): the target on the own port side.
+
+    A target with (almost) no speed has no aspect; it is classified by ``beta`` only.
+    """
+    de = tgt_pos_m[0] - own_pos_m[0]
+    dn = tgt_pos_m[1] - own_pos_m[1]
+    bearing_to_tgt = math.atan2(de, dn)
+    beta = wrap_pi(bearing_to_tgt - own_course_rad)
+    tgt_speed = math.hypot(tgt_vel_mps[0], tgt_vel_mps[1])
+    if tgt_speed < 0.3:
+        if abs(beta) < head_on_sector_rad:
+            return "head_on"
+        return "crossing_give_way" if beta >= 0 else "crossing_stand_on"
+    tgt_course = math.atan2(tgt_vel_mps[0], tgt_vel_mps[1])
+    alpha = wrap_pi(bearing_to_tgt + math.pi - tgt_course)
+    if abs(alpha) > overtaking_aspect_rad and abs(beta) < math.pi / 2:
+        return "overtaking"
+    if abs(beta) > overtaking_aspect_rad and abs(alpha) < math.pi / 2:
+        return "overtaken"
+    if abs(beta) < head_on_sector_rad and abs(alpha) < head_on_sector_rad:
+        return "head_on"
+    return "crossing_give_way" if beta >= 0 else "crossing_stand_on"
+
+
+@dataclass(slots=True)
+class AwarenessConfig:
+    """CA trigger thresholds (documented in stack/README.md)."""
+
+    d_safe_m: float = 1000.0  # arm when the route DCPA is surely below this
+    d_release_m: float = 1300.0  # release when the route DCPA is surely above this
+    t_max_s: float = 480.0  # look-ahead for arming
+    t_urgent_s: float = 240.0  # inside this, arm on a *possible* threat (lower bound)
+    k_sigma: float = 2.0  # bounds are DCPA +- k sigma
+    k_on: int = 2  # scans the arm condition must persist
+    k_off: int = 3  # scans the release condition must persist
+    max_range_m: float = 12000.0  # tracks beyond this are ignored
+
+
+@dataclass(slots=True)
+class TrackAssessment:
+    track_id: int
+    tcpa_s: float
+    dcpa_m: float
+    dcpa_sigma_m: float
+    range_m: float
+    range_rate_mps: float
+    encounter: str  # locked while active
+    active: bool
+    on_count: int = 0
+    off_count: int = 0
+
+
+class Awareness:
+    """Per-track CPA assessment and the hysteretic, uncertainty-aware CA trigger."""
+
+    def __init__(self, config: AwarenessConfig | None = None) -> None:
+        self.config = config or AwarenessConfig()
+        self.state: dict[int, TrackAssessment] = {}
+
+    @property
+    def ca_active(self) -> bool:
+        return any(a.active for a in self.state.values())
+
+    def active_tracks(self) -> list[TrackAssessment]:
+        return [a for a in self.state.values() if a.active]
+
+    def update(self, tracks: list, own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float],
+               own_course_rad: float, horizon_s: float = math.inf) -> dict[int, TrackAssessment]:
+        """Assess every confirmed track against the route velocity; returns the assessments by id.
+
+        ``tracks`` are :class:`stack.fusion.Track` objects (``.track_id``, ``.x``, ``.P``).
+        ``horizon_s`` is the time left to the goal: a CPA after it is judged by the distance at the
+        horizon (the voyage ends at the goal).
+        """
+        cfg = self.config
+        seen: set[int] = set()
+        for trk in tracks:
+            tid = trk.track_id
+            seen.add(tid)
+            x = trk.x
+            tcpa, dcpa, sig, _ = cpa_with_sigma(own_pos_m, route_vel_mps, x, trk.P)
+            pe, pn = float(x[0]) - own_pos_m[0], float(x[1]) - own_pos_m[1]
+            we, wn = float(x[2]) - route_vel_mps[0], float(x[3]) - route_vel_mps[1]
+            rng = math.hypot(pe, pn)
+            rdot = (pe * we + pn * wn) / max(rng, 1e-6)
+            a = self.state.get(tid)
+            if a is None:
+                a = TrackAssessment(tid, tcpa, dcpa, sig, rng, rdot, "none", False)
+                self.state[tid] = a
+            a.tcpa_s, a.dcpa_m, a.dcpa_sigma_m, a.range_m, a.range_rate_mps = tcpa, dcpa, sig, rng, rdot
+            d_eff = dcpa
+            if tcpa > horizon_s:
+                d_eff = math.hypot(pe + we * horizon_s, pn + wn * horizon_s)
+            geometry = classify_encounter(own_pos_m, own_course_rad, (float(x[0]), float(x[1])),
+                                          (float(x[2]), float(x[3])))
+            upper = d_eff + cfg.k_sigma * sig
+            lower = d_eff - cfg.k_sigma * sig
+            if not a.active:
+                arm = rng < cfg.max_range_m and 0.0 < tcpa < cfg.t_max_s and (
+                    upper < cfg.d_safe_m or (tcpa < cfg.t_urgent_s and lower < cfg.d_safe_m))
+                a.on_count = a.on_count + 1 if arm else 0
+                a.encounter = geometry if (tcpa > 0.0 and lower < cfg.d_release_m) else "none"
+                if a.on_count >= cfg.k_on:
+                    a.active = True
+                    a.encounter = geometry
+                    a.off_count = 0
+            else:
+                passed = tcpa < 0.0 and rdot > 0.0
+                clear = lower > cfg.d_release_m
+                a.off_count = a.off_count + 1 if (passed or clear) else 0
+                if a.off_count >= cfg.k_off:
+                    a.active = False
+                    a.on_count = 0
+                    a.encounter = "none"
+        for tid in list(self.state):
+            if tid not in seen:
+                del self.state[tid]
+        return self.state

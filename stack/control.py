@@ -1,0 +1,128 @@
+"""Control: heading autopilot (rudder) and speed control (shaft speed), plain float math.
+
+Heading: PID on the heading error with yaw-rate damping, designed by pole placement on the
+first-order Nomoto model ``T r' + r = K delta`` (Fossen 2021, *Handbook of Marine Craft
+Hydrodynamics and Motion Control*, 2nd ed., 15.2: ``Kp = T wn^2 / K``, ``Kd = (2 zeta wn T - 1)/K``,
+``Ki = wn Kp / 10``), with the Nomoto parameters scheduled with speed (``K ~ U/L``, ``T ~ L/U``),
+a rate-limited heading reference model (the S175 cannot turn faster than about 0.5 deg/s with
+its +-10 deg rudder, so a raw step would only saturate the rudder and overshoot), yaw-rate and
+steady-turn feed-forward, rudder saturation and conditional-integration anti-windup.
+
+Speed: shaft-speed feed-forward from a speed -> rpm map of the ship plus a PI on the speed-log
+error with clamping anti-windup.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+TWO_PI = 2.0 * math.pi
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@dataclass(slots=True)
+class HeadingAutopilotConfig:
+    """Autopilot tuning for the S175 (see stack/README.md for the identification)."""
+
+    nomoto_k_per_s: float = 0.10  # K at the reference speed (r / delta, 1/s)
+    nomoto_t_s: float = 30.0  # T at the reference speed
+    ref_speed_mps: float = 10.0
+    wn_rps: float = 0.06  # closed-loop natural frequency
+    zeta: float = 1.0
+    max_rudder_rad: float = math.radians(10.0)
+    max_ref_rate_rps: float = math.radians(0.45)  # reference-model turn-rate limit
+    ref_time_constant_s: float = 12.0
+    integral_zone_rad: float = math.radians(8.0)  # integrate only near the reference
+    feedforward: bool = True
+
+
+class HeadingAutopilot:
+    """Heading PID with reference model, yaw-rate damping, anti-windup (Fossen 2021, 15.2)."""
+
+    def __init__(self, config: HeadingAutopilotConfig | None = None) -> None:
+        self.config = config or HeadingAutopilotConfig()
+        self.psi_ref = 0.0
+        self.r_ref = 0.0
+        self.z = 0.0
+        self.initialised = False
+        self.rudder_rad = 0.0
+
+    def reset(self, heading_rad: float) -> None:
+        self.psi_ref = heading_rad
+        self.r_ref = 0.0
+        self.z = 0.0
+        self.initialised = True
+
+    def update(self, psi_d_rad: float, psi_rad: float, r_rps: float, speed_mps: float, dt_s: float) -> float:
+        """Rudder command (rad, starboard positive) to bring the heading to ``psi_d_rad``."""
+        c = self.config
+        if not self.initialised:
+            self.reset(psi_rad)
+        # reference model: first order, turn-rate limited
+        rr = _wrap(psi_d_rad - self.psi_ref) / c.ref_time_constant_s
+        lim = c.max_ref_rate_rps
+        rr = lim if rr > lim else (-lim if rr < -lim else rr)
+        self.r_ref = rr
+        self.psi_ref = (self.psi_ref + rr * dt_s) % TWO_PI
+        # speed-scheduled Nomoto gains
+        u = speed_mps if speed_mps > 2.0 else 2.0
+        k = c.nomoto_k_per_s * u / c.ref_speed_mps
+        t = c.nomoto_t_s * c.ref_speed_mps / u
+        wn = c.wn_rps
+        kp = t * wn * wn / k
+        kd = (2.0 * c.zeta * wn * t - 1.0) / k
+        if kd < 0.0:
+            kd = 0.0
+        ki = wn * kp / 10.0
+        e = _wrap(psi_rad - self.psi_ref)
+        ff = rr / k if c.feedforward else 0.0
+        unsat = ff - (kp * e + kd * (r_rps - rr) + ki * self.z)
+        dmax = c.max_rudder_rad
+        delta = dmax if unsat > dmax else (-dmax if unsat < -dmax else unsat)
+        # conditional integration: only near the reference and when it does not deepen saturation
+        if abs(e) < c.integral_zone_rad and (delta == unsat or (unsat > dmax) == (e < 0.0)):
+            self.z += e * dt_s
+        self.rudder_rad = delta
+        return delta
+
+
+@dataclass(slots=True)
+class SpeedControllerConfig:
+    # steady shaft speed vs speed through water of the S175 (rpm at m/s), linearly interpolated
+    map_speed_mps: tuple[float, ...] = (0.0, 3.0, 5.0, 7.0, 9.0, 10.0, 12.0, 14.0)
+    map_rpm: tuple[float, ...] = (0.0, 29.0, 48.0, 67.0, 87.0, 96.0, 116.0, 136.0)
+    kp_rpm_per_mps: float = 10.0
+    ki_rpm_per_m: float = 0.3
+    min_rpm: float = 5.0  # keep the shaft turning (the model needs n > 0)
+    max_rpm: float = 160.0
+
+
+class SpeedController:
+    """Shaft-speed feed-forward + PI speed controller with clamping anti-windup."""
+
+    def __init__(self, config: SpeedControllerConfig | None = None) -> None:
+        self.config = config or SpeedControllerConfig()
+        self.z = 0.0
+
+    def feedforward_rpm(self, speed_mps: float) -> float:
+        xs, ys = self.config.map_speed_mps, self.config.map_rpm
+        if speed_mps <= xs[0]:
+            return ys[0]
+        for i in range(1, len(xs)):
+            if speed_mps <= xs[i]:
+                f = (speed_mps - xs[i - 1]) / (xs[i] - xs[i - 1])
+                return ys[i - 1] + f * (ys[i] - ys[i - 1])
+        return ys[-1] + (speed_mps - xs[-1]) * (ys[-1] - ys[-2]) / (xs[-1] - xs[-2])
+
+    def update(self, u_d_mps: float, u_mps: float, dt_s: float) -> float:
+        c = self.config
+        err = u_d_mps - u_mps
+        unsat = self.feedforward_rpm(u_d_mps) + c.kp_rpm_per_mps * err + c.ki_rpm_per_m * self.z
+        cmd = c.max_rpm if unsat > c.max_rpm else (c.min_rpm if unsat < c.min_rpm else unsat)
+        if cmd == unsat or (unsat > c.max_rpm) == (err < 0.0):
+            self.z += err * dt_s
+        return cmd

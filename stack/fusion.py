@@ -1,0 +1,381 @@
+"""Sensor fusion: own-ship navigation filter and multi-target radar tracking.
+
+Target tracking (Bar-Shalom, Li & Kirubarajan 2001, *Estimation with Applications to Tracking and
+Navigation*, ch. 6-7; Blackman & Popoli 1999, *Design and Analysis of Modern Tracking Systems*):
+
+* one filterpy ``KalmanFilter`` per track, constant-velocity model with discrete white-noise
+  acceleration, state ``[east, north, v_east, v_north]``;
+* detections (range and bow-relative bearing from the antenna) converted to east/north with the
+  gyro heading and the own GNSS position; the measurement covariance is the first-order
+  propagation ``J diag(sigma_r^2, sigma_b^2 + sigma_psi^2) J^T + sigma_gnss^2 I``;
+* optionally the radar's own velocity estimate as a second measurement block (when finite; its
+  stated sigma is inflated because it is a sliding-window difference of the same positions and
+  therefore correlated with them);
+* global-nearest-neighbour association (``scipy.optimize.linear_sum_assignment``) on the
+  Mahalanobis distance with chi-square gating (2 degrees of freedom);
+* confirmation by M-of-N hits *and* a sequential log-likelihood-ratio track score (SPRT) against
+  a range-dependent clutter map; deletion by score drop, after consecutive misses, or when the
+  position covariance grows too large; no initiation inside the sea-clutter ring of the own ship.
+
+Own ship (:class:`OwnShipFilter`): a complementary filter in plain float arithmetic (it runs every
+step, so no numpy): heading from gyro compass integrated with the rate gyro, position from GNSS
+blended with the predicted position, velocity from GNSS SOG/COG. It is the steady-state form of a
+per-axis constant-velocity Kalman filter (an alpha-beta filter; Bar-Shalom et al. 2001, 6.5).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from scipy.optimize import linear_sum_assignment
+
+from pytest_mass.interfaces import OwnShipReading, RadarDetections, TrackReport
+
+TWO_PI = 2.0 * math.pi
+
+
+def wrap_pi(angle_rad: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (angle_rad + math.pi) % TWO_PI - math.pi
+
+
+# --------------------------------------------------------------------------------------------- own ship
+@dataclass(slots=True)
+class OwnShipFilter:
+    """Complementary (alpha-beta) own-ship filter, plain floats, O(1) per step.
+
+    ``k_pos`` and ``k_vel`` are per-step blending gains at the nominal 0.1 s step (time constants
+    of about dt/k); ``k_psi`` blends the gyro compass into the rate-gyro-integrated heading.
+    """
+
+    k_pos: float = 0.02
+    k_vel: float = 0.05
+    k_psi: float = 0.2
+    east_m: float = 0.0
+    north_m: float = 0.0
+    v_east_mps: float = 0.0
+    v_north_mps: float = 0.0
+    heading_rad: float = 0.0
+    yaw_rate_rps: float = 0.0
+    speed_mps: float = 0.0
+    t_s: float = -1.0
+    initialised: bool = False
+
+    def update(self, own: OwnShipReading) -> None:
+        pe = float(own.position_m[0])
+        pn = float(own.position_m[1])
+        sog = float(own.sog_mps)
+        cog = float(own.cog_rad)
+        ve_m = sog * math.sin(cog)
+        vn_m = sog * math.cos(cog)
+        if not self.initialised:
+            self.east_m, self.north_m = pe, pn
+            self.v_east_mps, self.v_north_mps = ve_m, vn_m
+            self.heading_rad = float(own.heading_rad) % TWO_PI
+            self.yaw_rate_rps = float(own.yaw_rate_rps)
+            self.speed_mps = float(own.speed_mps)
+            self.t_s = float(own.t_s)
+            self.initialised = True
+            return
+        dt = float(own.t_s) - self.t_s
+        if dt <= 0.0:
+            dt = 0.0
+        self.t_s = float(own.t_s)
+        kv = self.k_vel
+        self.v_east_mps += kv * (ve_m - self.v_east_mps)
+        self.v_north_mps += kv * (vn_m - self.v_north_mps)
+        e_pred = self.east_m + self.v_east_mps * dt
+        n_pred = self.north_m + self.v_north_mps * dt
+        kp = self.k_pos
+        self.east_m = e_pred + kp * (pe - e_pred)
+        self.north_m = n_pred + kp * (pn - n_pred)
+        r = float(own.yaw_rate_rps)
+        self.yaw_rate_rps = r
+        psi_pred = self.heading_rad + r * dt
+        self.heading_rad = (psi_pred + self.k_psi * wrap_pi(float(own.heading_rad) - psi_pred)) % TWO_PI
+        self.speed_mps += 0.2 * (float(own.speed_mps) - self.speed_mps)
+
+
+# --------------------------------------------------------------------------------------------- tracker
+@dataclass(slots=True)
+class TrackerConfig:
+    """Tracker parameters (defaults tuned for merchant ships observed by an X-band radar)."""
+
+    accel_sigma_mps2: float = 0.05  # white-noise acceleration; a 10 m/s ship turning at 0.5 deg/s: 0.09
+    gate_chi2: float = 11.83  # chi-square(2) at P_G = 0.997
+    p_detect: float = 0.85  # assumed for the track score
+    confirm_m: int = 3  # at least M hits ...
+    confirm_n: int = 5  # ... in the last N scans, and the score above llr_confirm
+    llr_confirm: float = 12.0  # confirm when the track score exceeds this (SPRT, Blackman 1999 6.2)
+    llr_delete_tentative: float = -3.0
+    llr_drop_confirmed: float = 7.0  # delete a confirmed track when its score falls this far below its peak
+    llr_cap: float = 40.0
+    max_misses_confirmed: int = 6  # consecutive missed scans before a confirmed track is dropped
+    max_pos_sigma_m: float = 400.0
+    init_velocity_sigma_mps: float = 8.0  # prior on target speed when the radar gives none
+    init_min_range_m: float = 150.0  # no initiation inside the sea-clutter ring
+    use_radar_velocity: bool = True
+    radar_velocity_inflation: float = 2.0
+    gnss_sigma_m: float = 3.0  # own-ship accuracy assumed (not in the interface)
+    heading_sigma_rad: float = math.radians(0.5)
+    merge_distance_m: float = 60.0
+    clutter_bins_m: tuple[float, ...] = (0.0, 500.0, 1000.0, 1500.0, 2500.0, 4000.0, 6000.0, 9000.0, 15000.0, 50000.0)
+    clutter_forget: float = 0.05  # exponential forgetting of the clutter map per scan
+    clutter_density_floor_per_m2: float = 1e-9
+    clutter_density_prior_per_m2: float = 1e-7
+
+
+@dataclass(slots=True)
+class Track:
+    track_id: int
+    kf: KalmanFilter
+    t_s: float
+    llr: float = 0.0
+    llr_peak: float = 0.0
+    hits: int = 2
+    misses: int = 0
+    confirmed: bool = False
+    history: list[bool] = field(default_factory=lambda: [True, True])
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.kf.x
+
+    @property
+    def P(self) -> np.ndarray:  # noqa: N802 - filter notation
+        return self.kf.P
+
+
+_H_POS = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+_H_FULL = np.eye(4)
+_LN_2PI = math.log(2.0 * math.pi)
+
+
+def cv_matrices(dt_s: float, accel_sigma_mps2: float) -> tuple[np.ndarray, np.ndarray]:
+    """Transition and process noise of the CV model with discrete white-noise acceleration."""
+    F = np.eye(4)
+    F[0, 2] = F[1, 3] = dt_s
+    q = accel_sigma_mps2**2
+    a, b, c = dt_s**4 / 4.0, dt_s**3 / 2.0, dt_s**2
+    Q = q * np.array([[a, 0, b, 0], [0, a, 0, b], [b, 0, c, 0], [0, b, 0, c]])
+    return F, Q
+
+
+def polar_to_enu(range_m: np.ndarray, bearing_abs_rad: np.ndarray, sigma_range_m: np.ndarray,
+                 sigma_bearing_rad: np.ndarray, own_e_m: float, own_n_m: float,
+                 extra_sigma_m: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Convert range/absolute-bearing detections to east/north with first-order covariance.
+
+    ``z = own + r [sin b, cos b]``, ``J = [[sin b, r cos b], [cos b, -r sin b]]``,
+    ``R = J diag(sigma_r^2, sigma_b^2) J^T + extra_sigma^2 I`` (Bar-Shalom et al. 2001, 10.4).
+    Returns ``z`` (D, 2) and ``R`` (D, 2, 2).
+    """
+    s, c = np.sin(bearing_abs_rad), np.cos(bearing_abs_rad)
+    z = np.column_stack((own_e_m + range_m * s, own_n_m + range_m * c))
+    vr, vb = sigma_range_m**2, (range_m * sigma_bearing_rad) ** 2
+    R = np.empty((len(range_m), 2, 2))
+    R[:, 0, 0] = s * s * vr + c * c * vb + extra_sigma_m**2
+    R[:, 1, 1] = c * c * vr + s * s * vb + extra_sigma_m**2
+    R[:, 0, 1] = R[:, 1, 0] = s * c * (vr - vb)
+    return z, R
+
+
+def _mahalanobis2(y: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Squared Mahalanobis distance and determinant of 2x2 covariances, broadcast over leading axes."""
+    det = S[..., 0, 0] * S[..., 1, 1] - S[..., 0, 1] * S[..., 1, 0]
+    d2 = (S[..., 1, 1] * y[..., 0] ** 2 - 2.0 * S[..., 0, 1] * y[..., 0] * y[..., 1]
+          + S[..., 0, 0] * y[..., 1] ** 2) / det
+    return d2, det
+
+
+class Tracker:
+    """GNN multi-target tracker with a sequential track score (Bar-Shalom et al. 2001; Blackman 1999).
+
+    Track score (log-likelihood ratio, Blackman & Popoli 1999, 6.2): a hit adds
+    ``ln Pd - ln beta_c(r) - ln 2 pi - ln|S|/2 - d^2/2``, a miss adds ``ln(1 - Pd)``; the clutter
+    density ``beta_c`` per range ring comes from a clutter map (exponentially forgotten counts of
+    detections not used by confirmed tracks, over the ring's area), so dense sea clutter near the
+    own ship makes every hit there weaker evidence and false tracks do not confirm. Initiation is
+    two-point: an unassigned detection waits one scan; a detection of the next scan that gates with
+    it (velocity prior ``N(0, sigma_v0^2)`` or the radar's velocity) starts a tentative track.
+    """
+
+    def __init__(self, config: TrackerConfig | None = None) -> None:
+        self.config = config or TrackerConfig()
+        self.tracks: list[Track] = []
+        self._next_id = 1
+        self.t_s: float | None = None
+        cfg = self.config
+        edges = np.asarray(cfg.clutter_bins_m, float)
+        self._bin_edges = edges
+        self._bin_area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
+        self._clutter_count = self._bin_area * cfg.clutter_density_prior_per_m2
+        # pending single detections of the previous scan: z (P,2), R (P,2,2), vel (P,2), vel ok, sig_v
+        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._pending_t = 0.0
+
+    # ---------------------------------------------------------------- helpers
+    def clutter_density(self, range_m: np.ndarray) -> np.ndarray:
+        k = np.clip(np.searchsorted(self._bin_edges, range_m, side="right") - 1, 0, len(self._bin_area) - 1)
+        return np.maximum(self._clutter_count[k] / self._bin_area[k], self.config.clutter_density_floor_per_m2)
+
+    def _hit_llr(self, d2: float, det_s: float, beta: float) -> float:
+        return math.log(self.config.p_detect) - math.log(beta) - _LN_2PI - 0.5 * math.log(det_s) - 0.5 * d2
+
+    def _update_track(self, trk: Track, z: np.ndarray, R: np.ndarray, vel: np.ndarray, v_ok: bool,
+                      sig_v: float) -> None:
+        if v_ok:
+            zz = np.array([z[0], z[1], vel[0], vel[1]])
+            RR = np.zeros((4, 4))
+            RR[:2, :2] = R
+            RR[2, 2] = RR[3, 3] = sig_v**2
+            trk.kf.update(zz, R=RR, H=_H_FULL)
+        else:
+            trk.kf.update(z, R=R, H=_H_POS)
+
+    # ---------------------------------------------------------------- main entry
+    def update(self, scan: RadarDetections, own_e_m: float, own_n_m: float, own_heading_rad: float,
+               own_ve_mps: float = 0.0, own_vn_mps: float = 0.0, t_obs_s: float | None = None) -> None:
+        """Process one radar scan. ``own_*`` is the own-ship estimate at ``t_obs_s`` (default scan time)."""
+        cfg = self.config
+        t = float(scan.t_s)
+        if t_obs_s is not None and t_obs_s != t:  # move the own position back to the scan time
+            own_e_m -= own_ve_mps * (t_obs_s - t)
+            own_n_m -= own_vn_mps * (t_obs_s - t)
+        if self.t_s is not None and t > self.t_s:
+            F, Q = cv_matrices(t - self.t_s, cfg.accel_sigma_mps2)
+            for trk in self.tracks:
+                trk.kf.predict(F=F, Q=Q)
+        self.t_s = t
+        n_det = len(scan)
+        rng_m = np.asarray(scan.range_m, float).reshape(n_det)
+        z, R = polar_to_enu(rng_m, np.asarray(scan.bearing_rad, float).reshape(n_det) + own_heading_rad,
+                            np.asarray(scan.sigma_range_m, float).reshape(n_det),
+                            np.hypot(np.asarray(scan.sigma_bearing_rad, float).reshape(n_det), cfg.heading_sigma_rad),
+                            own_e_m, own_n_m, cfg.gnss_sigma_m)
+        vel = np.asarray(scan.velocity_mps, float).reshape(n_det, 2)
+        sig_v = np.asarray(scan.sigma_velocity_mps, float).reshape(n_det) * cfg.radar_velocity_inflation
+        v_ok = np.isfinite(vel).all(axis=1) & np.isfinite(sig_v) & (sig_v > 0) & cfg.use_radar_velocity
+        beta = self.clutter_density(rng_m)
+        assigned = np.zeros(n_det, bool)
+        used_by_confirmed = np.zeros(n_det, bool)
+        n_trk = len(self.tracks)
+        hit = np.zeros(n_trk, bool)
+        if n_trk and n_det:
+            X = np.array([trk.kf.x[:2] for trk in self.tracks])
+            Pp = np.array([trk.kf.P[:2, :2] for trk in self.tracks])
+            S = Pp[:, None, :, :] + R[None, :, :, :]
+            d2, det = _mahalanobis2(z[None, :, :] - X[:, None, :], S)
+            cost = np.where(d2 <= cfg.gate_chi2, d2 + np.log(det), 1e9)  # GNN on the likelihood
+            # confirmed tracks pick first; tentative ones may only take what is left
+            bias = np.array([0.0 if trk.confirmed else 1e3 for trk in self.tracks])[:, None]
+            rows, cols = linear_sum_assignment(cost + bias)
+            for i, j in zip(rows, cols, strict=True):
+                if d2[i, j] > cfg.gate_chi2:
+                    continue
+                trk = self.tracks[i]
+                trk.llr = min(cfg.llr_cap, trk.llr + self._hit_llr(float(d2[i, j]), float(det[i, j]), float(beta[j])))
+                self._update_track(trk, z[j], R[j], vel[j], bool(v_ok[j]), float(sig_v[j]))
+                hit[i] = True
+                assigned[j] = True
+                used_by_confirmed[j] = trk.confirmed
+        # clutter map from the detections no confirmed track explains
+        counts = np.histogram(rng_m[~used_by_confirmed], bins=self._bin_edges)[0]
+        a = cfg.clutter_forget
+        self._clutter_count = (1.0 - a) * self._clutter_count + a * counts
+        # scores, confirmation and deletion
+        ln_miss = math.log(1.0 - cfg.p_detect)
+        survivors: list[Track] = []
+        for i, trk in enumerate(self.tracks):
+            trk.t_s = t
+            if hit[i]:
+                trk.misses = 0
+                trk.hits += 1
+            else:
+                trk.misses += 1
+                trk.llr += ln_miss
+            trk.llr_peak = max(trk.llr_peak, trk.llr)
+            if not trk.confirmed:
+                trk.history.append(bool(hit[i]))
+                if trk.llr >= cfg.llr_confirm and sum(trk.history[-cfg.confirm_n:]) >= cfg.confirm_m:
+                    trk.confirmed = True
+                elif trk.llr < cfg.llr_delete_tentative:
+                    continue
+            elif trk.misses >= cfg.max_misses_confirmed or trk.llr < trk.llr_peak - cfg.llr_drop_confirmed:
+                continue
+            if math.sqrt(max(trk.kf.P[0, 0], trk.kf.P[1, 1])) > cfg.max_pos_sigma_m:
+                continue
+            survivors.append(trk)
+        self.tracks = self._merge(survivors)
+        # two-point initiation
+        free = np.flatnonzero(~assigned & (rng_m >= cfg.init_min_range_m))
+        used = np.zeros(len(free), bool)
+        if self._pending is not None and len(free) and len(self._pending[0]):
+            pz, pR, pv, pok, psig = self._pending
+            dt = t - self._pending_t
+            var_v = np.where(pok, psig**2, cfg.init_velocity_sigma_mps**2)
+            pred = pz + np.where(pok[:, None], pv, 0.0) * dt
+            S = pR[:, None] + R[free][None] + (var_v * dt * dt)[:, None, None, None] * np.eye(2)
+            d2, det = _mahalanobis2(z[free][None, :, :] - pred[:, None, :], S)
+            cost = np.where(d2 <= cfg.gate_chi2, d2 + np.log(det), 1e9)
+            rows, cols = linear_sum_assignment(cost)
+            F, Q = cv_matrices(dt, cfg.accel_sigma_mps2)
+            for i, jj in zip(rows, cols, strict=True):
+                if d2[i, jj] > cfg.gate_chi2:
+                    continue
+                j = free[jj]
+                kf = KalmanFilter(dim_x=4, dim_z=2)
+                kf.x = np.array([pz[i, 0], pz[i, 1], 0.0, 0.0])
+                P = np.zeros((4, 4))
+                P[:2, :2] = pR[i]
+                if pok[i]:
+                    kf.x[2:] = pv[i]
+                P[2, 2] = P[3, 3] = var_v[i]
+                kf.P = P
+                kf.predict(F=F, Q=Q)
+                trk = Track(self._next_id, kf, t)
+                self._next_id += 1
+                llr0 = self._hit_llr(0.0, float(pR[i, 0, 0] * pR[i, 1, 1] - pR[i, 0, 1] ** 2), float(beta[j]))
+                trk.llr = llr0 + self._hit_llr(float(d2[i, jj]), float(det[i, jj]), float(beta[j]))
+                trk.llr = min(trk.llr, cfg.llr_confirm - 1e-6)  # two hits never confirm on their own
+                trk.llr_peak = trk.llr
+                self._update_track(trk, z[j], R[j], vel[j], bool(v_ok[j]), float(sig_v[j]))
+                self.tracks.append(trk)
+                used[jj] = True
+        rest = free[~used]
+        self._pending = (z[rest], R[rest], vel[rest], v_ok[rest], sig_v[rest])
+        self._pending_t = t
+
+    def _merge(self, tracks: list[Track]) -> list[Track]:
+        """Drop the younger of two confirmed tracks that describe the same ship."""
+        conf = [t for t in tracks if t.confirmed]
+        if len(conf) < 2:
+            return tracks
+        drop: set[int] = set()
+        for a in range(len(conf)):
+            for b in range(a + 1, len(conf)):
+                ta, tb = conf[a], conf[b]
+                if ta.track_id in drop or tb.track_id in drop:
+                    continue
+                dp = math.hypot(ta.x[0] - tb.x[0], ta.x[1] - tb.x[1])
+                dv = math.hypot(ta.x[2] - tb.x[2], ta.x[3] - tb.x[3])
+                if dp < self.config.merge_distance_m and dv < 2.0:
+                    drop.add(max(ta.track_id, tb.track_id))
+        return [t for t in tracks if t.track_id not in drop]
+
+    def confirmed(self) -> list[Track]:
+        return [t for t in self.tracks if t.confirmed]
+
+    def reports(self, assessments: dict[int, tuple[float, float, float, str]] | None = None
+                ) -> tuple[TrackReport, ...]:
+        """TrackReports of all tracks (tentative ones flagged ``confirmed=False``)."""
+        out = []
+        nan = float("nan")
+        for trk in self.tracks:
+            tc, dc, ds, enc = (assessments or {}).get(trk.track_id, (nan, nan, nan, "none"))
+            out.append(TrackReport(trk.track_id, trk.x[:2].copy(), trk.x[2:].copy(), trk.P.copy(),
+                                   trk.confirmed, tc, dc, ds, enc))
+        return tuple(out)

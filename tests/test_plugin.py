@@ -1,0 +1,187 @@
+"""The pytest plugin end to end: collection, ids, options, gating, reporting, errors, determinism."""
+
+from __future__ import annotations
+
+import json
+import textwrap
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+
+SHORT = """\
+name: {name}
+duration_s: {duration}
+seed: 3
+own_ship:
+  position_m: [0.0, 0.0]
+  heading_deg: 0.0
+  speed_mps: 8.0
+  goal_m: [0.0, 9000.0]
+targets:
+  - id: V1
+    position_m: [1500.0, 4000.0]
+    heading_deg: 180.0
+    speed_mps: 8.0
+expect:
+  mpd_m: {{min: {mpd_min}}}
+  grounded: false
+{extra}"""
+
+
+def scenario(name: str, *, mpd_min: float = 100.0, duration: float = 60.0, extra: str = "") -> str:
+    return SHORT.format(name=name, mpd_min=mpd_min, duration=duration, extra=extra)
+
+
+@pytest.fixture
+def project(pytester: pytest.Pytester) -> pytest.Pytester:
+    pytester.makeini("[pytest]\nmass_scenario_dirs = scenarios\n")
+    (pytester.path / "scenarios").mkdir()
+    for name in ("alpha", "bravo"):
+        (pytester.path / "scenarios" / f"{name}.yaml").write_text(scenario(name), encoding="utf-8")
+    return pytester
+
+
+def _ids(result: pytest.RunResult) -> list[str]:
+    return [line.strip() for line in result.outlines if "::" in line]
+
+
+def test_collects_scenarios_with_weather_radar_ids(project):
+    res = project.runpytest("--collect-only", "-q")
+    assert _ids(res) == ["scenarios/alpha.yaml::alpha[ideal-nominal]", "scenarios/bravo.yaml::bravo[ideal-nominal]"]
+
+
+def test_all_parametrizes_over_every_profile(project):
+    res = project.runpytest("--collect-only", "-q", "--weather", "all", "--radar", "all", "-k", "alpha")
+    ids = _ids(res)
+    for w in ("ideal", "moderate", "severe"):
+        for r in ("high_power", "nominal", "low_power"):
+            assert f"scenarios/alpha.yaml::alpha[{w}-{r}]" in ids
+    assert all("bravo" not in i for i in ids)
+
+
+def test_k_and_weather_select_exactly_one_item(project):
+    res = project.runpytest("--collect-only", "-q", "-k", "bravo", "--weather", "severe")
+    assert _ids(res) == ["scenarios/bravo.yaml::bravo[severe-nominal]"]
+    res = project.runpytest("--collect-only", "-q", "--radar", "low_power", "-k", "alpha")
+    assert _ids(res) == ["scenarios/alpha.yaml::alpha[ideal-low_power]"]
+
+
+def test_profile_path_option(project):
+    (project.path / "my_wx.yaml").write_text("name: my_wx\nrain_severity: 2\n", encoding="utf-8")
+    res = project.runpytest("--collect-only", "-q", "--weather", "my_wx.yaml", "-k", "alpha")
+    assert _ids(res) == ["scenarios/alpha.yaml::alpha[my_wx-nominal]"]
+
+
+def test_unknown_weather_option_is_a_usage_error(project):
+    res = project.runpytest("--collect-only", "-q", "--weather", "stormy")
+    assert res.ret == pytest.ExitCode.USAGE_ERROR
+    assert "stormy" in res.stderr.str() and "ideal" in res.stderr.str()
+
+
+def test_other_yaml_is_never_collected_but_explicit_files_are(project):
+    (project.path / "ci.yaml").write_text(scenario("cifile"), encoding="utf-8")
+    (project.path / "other").mkdir()
+    (project.path / "other" / "extra.yaml").write_text(scenario("extra"), encoding="utf-8")
+    res = project.runpytest("--collect-only", "-q")
+    assert not any("cifile" in i or "extra" in i for i in _ids(res))
+    res = project.runpytest("--collect-only", "-q", "other/extra.yaml")
+    assert _ids(res) == ["other/extra.yaml::extra[ideal-nominal]"]
+
+
+def test_run_passes_and_reports(project, tmp_path):
+    report = tmp_path / "report.jsonl"
+    junit = tmp_path / "junit.xml"
+    res = project.runpytest("-k", "alpha", f"--mass-report={report}", f"--junitxml={junit}",
+                            "--rrd-dir", str(tmp_path / "rrd"))
+    res.assert_outcomes(passed=1)
+    assert "pytest-mass: key PIs" in res.stdout.str()
+    rows = [json.loads(line) for line in report.read_text().splitlines()]
+    assert len(rows) == 1 and rows[0]["id"] == "alpha[ideal-nominal]" and rows[0]["passed"] is True
+    assert {"mpd_m", "mpd_m.V1", "rmse_speed_mps", "grounded", "ca_chatter"} <= set(rows[0]["pis"])
+    assert Path(rows[0]["rrd"]).exists() and rows[0]["rrd"].endswith("alpha-ideal-nominal.rrd")
+    props = {p.get("name"): p.get("value") for p in ET.parse(junit).iter("property")}
+    assert float(props["pi.mpd_m.V1"]) == pytest.approx(rows[0]["pis"]["mpd_m.V1"])
+    assert props["pi.grounded"] == "False"
+
+
+def test_threshold_violation_fails_with_table_and_no_traceback(project, tmp_path):
+    (project.path / "scenarios" / "charlie.yaml").write_text(scenario("charlie", mpd_min=1e6), encoding="utf-8")
+    res = project.runpytest("-k", "charlie", "--rrd-dir", str(tmp_path / "rrd"))
+    res.assert_outcomes(failed=1)
+    out = res.stdout.str()
+    assert "violated 1 threshold" in out
+    assert "mpd_m" in out and ">= 1e+06" in out and "FAIL" in out and "verdict" in out
+    assert "charlie-ideal-nominal.rrd" in out
+    assert "Traceback" not in out and "runner.py" not in out
+
+
+def test_bad_scenario_is_a_clean_collection_error_of_that_file_only(project):
+    (project.path / "scenarios" / "broken.yaml").write_text(
+        scenario("broken").replace("  speed_mps: 8.0\n  goal_m", "  sped_mps: 8.0\n  goal_m"), encoding="utf-8")
+    res = project.runpytest("--no-rrd")
+    res.assert_outcomes(passed=2, errors=1)
+    out = res.stdout.str()
+    assert "broken.yaml:7: scenario error: field 'own_ship.sped_mps'" in out
+    assert "did you mean 'speed_mps'" in out
+    assert "Traceback" not in out and "INTERNALERROR" not in out
+
+
+def test_duplicate_scenario_names_are_an_error(project):
+    (project.path / "scenarios" / "copy.yaml").write_text(scenario("alpha"), encoding="utf-8")
+    res = project.runpytest("--collect-only", "-q")
+    assert "scenario name 'alpha' is already used" in res.stdout.str()
+
+
+def test_yaml_markers_work_with_strict_markers(project):
+    (project.path / "scenarios" / "delta.yaml").write_text(scenario("delta", extra="markers: [harbour]\n"),
+                                                           encoding="utf-8")
+    res = project.runpytest("--collect-only", "-q", "--strict-markers", "-m", "harbour")
+    assert _ids(res) == ["scenarios/delta.yaml::delta[ideal-nominal]"]
+
+
+def test_unwritable_rrd_dir_is_a_usage_error(project):
+    blocker = project.path / "file_not_dir"
+    blocker.write_text("x")
+    res = project.runpytest("--rrd-dir", str(blocker / "sub"), "-k", "alpha")
+    assert res.ret == pytest.ExitCode.USAGE_ERROR
+    assert "--rrd-dir" in res.stderr.str() and "--no-rrd" in res.stderr.str()
+
+
+def test_custom_stack_option(project):
+    (project.path / "my_stack.py").write_text(textwrap.dedent("""
+        from pytest_mass.interfaces import Command, Telemetry
+
+        class HoldCourse:
+            def reset(self, ctx):
+                self.ctx = ctx
+                self.tel = None
+            def step(self, obs):
+                self.tel = Telemetry(desired_heading_rad=0.0, desired_speed_mps=8.0, ca_active=False,
+                                     own_position_m=obs.own.position_m, own_heading_rad=obs.own.heading_rad)
+                return Command(rudder_rad=0.0, shaft_rpm=0.0)
+            def telemetry(self):
+                return self.tel
+    """), encoding="utf-8")
+    res = project.runpytest("-k", "alpha", "--no-rrd", "--mass-stack", "my_stack:HoldCourse", "-p", "no:cacheprovider")
+    res.assert_outcomes(passed=1)
+    bad = project.runpytest("-k", "alpha", "--no-rrd", "--mass-stack", "my_stack:Nope")
+    assert "cannot load stack 'my_stack:Nope'" in bad.stdout.str()
+
+
+def _report_rows(pytester: pytest.Pytester, report: Path, *args: str) -> dict:
+    res = pytester.runpytest_subprocess("--no-rrd", f"--mass-report={report}", *args)
+    assert res.ret == 0, res.stdout.str()
+    return {r["id"]: (r["seed"], r["pis"]) for r in map(json.loads, report.read_text().splitlines())}
+
+
+def test_deterministic_serially_and_under_xdist(project, tmp_path):
+    one = _report_rows(project, tmp_path / "a.jsonl", "--weather", "severe")
+    two = _report_rows(project, tmp_path / "b.jsonl", "--weather", "severe")
+    par = _report_rows(project, tmp_path / "c.jsonl", "--weather", "severe", "-n", "2")
+    assert one == two == par
+    assert set(one) == {"alpha[severe-nominal]", "bravo[severe-nominal]"}
+    seeds = {s for s, _ in one.values()}
+    assert len(seeds) == 2  # seeds differ per item id
+    other = _report_rows(project, tmp_path / "d.jsonl", "--weather", "severe", "--mass-seed", "99")
+    assert {s for s, _ in other.values()}.isdisjoint(seeds)

@@ -1,0 +1,309 @@
+"""Tests of pytest_mass.recorder: entity paths and row counts read back with rerun.chunk.RrdReader,
+``rerun rrd verify``, atomic writes, isolation between recordings, merging, and a native-viewer
+screenshot (skipped without Vulkan)."""
+
+from __future__ import annotations
+
+import ctypes.util
+import glob
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from pytest_mass import recorder
+from pytest_mass.interfaces import OccupancyGrid
+from pytest_mass.recorder import (
+    APPLICATION_ID,
+    merge_recordings,
+    read_entity_rows,
+    read_properties,
+    recording_id,
+    recording_path,
+    rerun_cli,
+    synthetic_bathymetry,
+    synthetic_trace,
+    write_recording,
+)
+from pytest_mass.trace import Trace
+
+N_STEPS = 600  # 60 s at 0.1 s
+PI_ROWS = [("min_cpa_m", 412.3, ">= 300 m", "pass"), ("colreg_ok", False, "True", "FAIL"),
+           ("path_length_m", 5400.0, "", "info")]
+PIS = {"min_cpa_m": 412.3, "colreg_ok": False, "path_length_m": 5400.0}
+PROPS = {"scenario": {"name": "imazu_12", "goal_m": [0.0, 4000.0], "own": {"length_m": 60.0}},
+         "weather": {"profile": "severe", "hs_m": 3.5}, "radar": {"max_range_m": 11000.0, "scan_period_s": 2.5}}
+
+
+def make_trace(n_steps: int = N_STEPS, n_targets: int = 2, seed: int = 0) -> Trace:
+    """Straight-line own ship + targets + detections + tracks + plans (see recorder.synthetic_trace)."""
+    return synthetic_trace(n_steps, n_targets, severity=0.7, seed=seed)
+
+
+def write(path: Path, item_id: str, trace: Trace, **kw) -> Path:
+    bathy = synthetic_bathymetry(cell_m=100.0)
+    occ = OccupancyGrid(blocked=bathy[0] < 6.5, east0_m=bathy[1], north0_m=bathy[2], cell_m=bathy[3],
+                        safe_depth_m=6.5)
+    args = dict(item_id=item_id, trace=trace, pi_rows=PI_ROWS, pis=PIS, properties=PROPS, severity=0.7,
+                origin_lat_lon=(59.9, 10.7), bathymetry=bathy, occupancy=occ)
+    args.update(kw)
+    return write_recording(path, **args)
+
+
+@pytest.fixture(scope="module")
+def trace() -> Trace:
+    return make_trace()
+
+
+@pytest.fixture(scope="module")
+def rrd(tmp_path_factory: pytest.TempPathFactory, trace: Trace) -> Path:
+    out = tmp_path_factory.mktemp("rrd")
+    return write(recording_path(out, "imazu_12[severe-nominal]"), "imazu_12[severe-nominal]", trace)
+
+
+def _scan_rows(t: np.ndarray) -> int:
+    return len(np.unique(t))
+
+
+# ------------------------------------------------------------------------------------------ paths
+
+
+@pytest.mark.parametrize(("item_id", "name"), [
+    ("imazu_12[severe-nominal]", "imazu_12-severe-nominal.rrd"),
+    ("tests/test_x.py::test_y[a b]", "tests-test_x.py-test_y-a-b.rrd"),
+    ("weird/../../id", "weird-..-..-id.rrd"),
+    ("[]", "recording.rrd"),
+    ("plain", "plain.rrd"),
+])
+def test_recording_path_sanitises(tmp_path: Path, item_id: str, name: str) -> None:
+    p = recording_path(tmp_path, item_id)
+    assert p == tmp_path / name
+    assert p.parent == tmp_path  # never escapes rrd_dir
+
+
+def test_recording_id_is_deterministic() -> None:
+    assert recording_id("a[b]") == recording_id("a[b]") != recording_id("a[c]")
+
+
+# ------------------------------------------------------------------------------------------ content
+
+
+def test_entity_paths_and_row_counts(rrd: Path, trace: Trace) -> None:
+    rows = read_entity_rows(rrd)
+    n = trace.n_steps
+    t = trace.t_s
+    real = trace.det_truth_index >= 0
+    expected = {
+        "/world/own_ship": n,
+        "/world/own_ship/hull": len(recorder.hull_rows(t)),
+        "/world/own_ship/trajectory": 1,
+        "/sensors/gnss": n,
+        "/sensors/radar/detections": _scan_rows(trace.det_t_s[real]),
+        "/sensors/radar/clutter": _scan_rows(trace.det_t_s[~real]),
+        "/stack/own_ship": n,
+        "/stack/desired": n,
+        "/stack/plan/global": len(trace.global_paths),
+        "/stack/plan/reroute": len(trace.reroutes),
+        "/stack/ca/trigger": 1 + int(np.count_nonzero(np.diff(trace.ca_active.astype(int)))),
+        "/metrics/speed/actual_mps": n,
+        "/metrics/speed/desired_mps": n,
+        "/metrics/heading/actual_rad": n,
+        "/metrics/heading/desired_rad": n,
+        "/metrics/rudder/actual_rad": n,
+        "/metrics/rudder/cmd_rad": n,
+        "/metrics/shaft/actual_rpm": n,
+        "/metrics/shaft/cmd_rpm": n,
+        "/metrics/ukc_m": n,
+        "/report/pis": 1,
+        "/geo/own_ship": len(recorder.hull_rows(t, recorder.GEO_PERIOD_S)),
+        "/geo/own_ship/trajectory": 1,
+        "/geo/radar/detections": _scan_rows(trace.det_t_s[real]),
+        "/geo/plan/global": len(trace.global_paths),
+    }
+    for tid in trace.target_ids:
+        expected[f"/world/targets/{tid}"] = n
+        expected[f"/world/targets/{tid}/trajectory"] = 1
+        expected[f"/metrics/distance_m/{tid}"] = n
+        expected[f"/geo/targets/{tid}"] = len(recorder.hull_rows(t, recorder.GEO_PERIOD_S))
+    for tid in np.unique(trace.trk_id):
+        m = int(np.count_nonzero(trace.trk_id == tid))
+        expected[f"/stack/tracks/{tid}"] = m
+        expected[f"/metrics/tcpa_s/{tid}"] = m
+        expected[f"/metrics/dcpa_m/{tid}"] = m
+    assert len(trace.reroutes) == 2 and len(np.unique(trace.trk_id)) == 2  # the fixture exercises them
+    missing = sorted(set(expected) - set(rows))
+    assert not missing, f"missing entities: {missing}"
+    wrong = {e: (rows[e], k) for e, k in expected.items() if rows[e] != k}
+    assert not wrong, f"(got, expected) rows: {wrong}"
+    for static in ("/map/bathymetry", "/map/occupancy", "/world", "/sensors", "/stack", "/map"):
+        assert rows.get(static, 0) >= 1, static
+
+
+def test_store_ids_blueprint_and_properties(rrd: Path) -> None:
+    reader = RrdReader(rrd)
+    (store,) = reader.recordings()
+    assert store.application_id == APPLICATION_ID
+    assert store.recording_id == recording_id("imazu_12[severe-nominal]")
+    assert len(reader.blueprints()) == 1  # the default blueprint is embedded
+    props = read_properties(rrd)
+    assert props[""]["RecordingInfo:name"] == "imazu_12[severe-nominal]"
+    assert props["scenario"]["name"] == "imazu_12"
+    assert props["scenario"]["goal_m"] == [0.0, 4000.0]
+    assert props["scenario"]["own.length_m"] == 60.0
+    assert props["weather"] == {"profile": "severe", "hs_m": 3.5}
+    assert props["radar"]["max_range_m"] == 11000.0
+    assert props["pis"] == PIS
+    assert props["pi_verdicts"] == {"min_cpa_m": "pass", "colreg_ok": "FAIL", "path_length_m": "info"}
+    assert props["pi_thresholds"]["min_cpa_m"] == ">= 300 m"
+    assert props["run"]["severity"] == pytest.approx(0.7)
+
+
+def test_pi_markdown_table() -> None:
+    md = recorder.pi_markdown("x", PI_ROWS)
+    assert "| PI | value | threshold | verdict |" in md
+    assert "| min_cpa_m | 412.3 | >= 300 m | pass |" in md
+    assert "**FAIL**" in md and "1 FAIL" in md
+
+
+def test_rrd_verify_accepts_file(rrd: Path) -> None:
+    proc = subprocess.run([rerun_cli(), "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_without_optional_inputs(tmp_path: Path) -> None:
+    tr = make_trace(200, 1)
+    p = write_recording(tmp_path / "plain.rrd", item_id="plain", trace=tr, pi_rows=[], pis={}, properties={},
+                        severity=0.0)
+    rows = read_entity_rows(p)
+    assert rows["/world/own_ship"] == 200
+    assert not any(e.startswith(("/geo", "/map/")) for e in rows)
+
+
+# ------------------------------------------------------------------------------------------ geometry
+
+
+def test_hull_points_along_heading() -> None:
+    hull = recorder.hull_outline(np.array([[100.0, 200.0]]), np.array([np.pi / 2]), 60.0, 10.0)
+    assert hull.shape == (1, 6, 2)
+    np.testing.assert_allclose(hull[0, 0], [130.0, 200.0], atol=1e-9)  # bow 30 m east when heading east
+    np.testing.assert_allclose(hull[0, 0], hull[0, -1])  # closed
+
+
+def test_covariance_ellipse_axes() -> None:
+    cov = np.array([[[400.0, 0.0], [0.0, 25.0]]])
+    ell = recorder.covariance_ellipses(np.zeros((1, 2)), cov)
+    k = np.sqrt(recorder.COV_ELLIPSE_CHI2_95)
+    assert np.abs(ell[0, :, 0]).max() == pytest.approx(20.0 * k, rel=1e-3)
+    assert np.abs(ell[0, :, 1]).max() == pytest.approx(5.0 * k, rel=1e-2)
+
+
+def test_geo_fallback_tangent_plane(monkeypatch: pytest.MonkeyPatch) -> None:
+    east, north = np.array([0.0, 1000.0, 5000.0]), np.array([1000.0, 0.0, -5000.0])
+    preferred = recorder.to_lat_lon((60.0, 10.0), east, north)  # pytest_mass.geo when present
+    monkeypatch.setitem(sys.modules, "pytest_mass.geo", None)  # force the documented fallback
+    ll = recorder.to_lat_lon((60.0, 10.0), east, north)
+    assert ll[0, 0] - 60.0 == pytest.approx(1000.0 / 111_412.0, rel=2e-3)  # ~111.4 km per degree of lat at 60N
+    assert ll[1, 1] - 10.0 == pytest.approx(1000.0 / 55_800.0, rel=2e-3)
+    err_m = np.abs(ll - preferred) * np.array([111_412.0, 55_800.0])
+    assert err_m.max() < 10.0  # tangent plane vs geo.LocalFrame: ~d^2 tan(lat) / R, 7 m at 7 km, 60N
+
+
+# ------------------------------------------------------------------------------------------ files
+
+
+def test_interrupted_write_leaves_previous_file_and_no_temp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                            trace: Trace) -> None:
+    path = recording_path(tmp_path, "item[x]")
+    write(path, "item[x]", trace)
+    before = path.read_bytes()
+
+    def boom(*a: object, **k: object) -> None:
+        raise RuntimeError("interrupted mid-way")
+
+    monkeypatch.setattr(recorder, "_log_metrics", boom)
+    with pytest.raises(RuntimeError, match="interrupted"):
+        write(path, "item[x]", make_trace(300, 1))
+    assert path.read_bytes() == before  # the complete earlier file, untouched
+    assert subprocess.run([rerun_cli(), "rrd", "verify", str(path)], capture_output=True).returncode == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == [path.name]  # no temporary left over
+    fresh = tmp_path / "fresh.rrd"
+    with pytest.raises(RuntimeError):
+        write(fresh, "fresh", trace)
+    assert list(tmp_path.iterdir()) == [path]  # no partial file at the final path
+
+
+def test_two_recordings_in_one_process_do_not_mix(tmp_path: Path) -> None:
+    a = write(tmp_path / "a.rrd", "a", make_trace(300, 2, seed=1),
+              properties={"scenario": {"x": 1, "name": "A"}})
+    b = write(tmp_path / "b.rrd", "b", make_trace(200, 1, seed=2),
+              properties={"scenario": {"x": "text", "name": "B"}})  # same key, other type
+    ra, rb = read_entity_rows(a), read_entity_rows(b)
+    assert ra["/world/own_ship"] == 300 and rb["/world/own_ship"] == 200
+    assert "/world/targets/T2" in ra and "/world/targets/T2" not in rb
+    assert read_properties(a)["scenario"] == {"x": 1, "name": "A"}
+    assert read_properties(b)["scenario"] == {"x": "text", "name": "B"}
+    assert RrdReader(a).recordings()[0].recording_id != RrdReader(b).recordings()[0].recording_id
+
+
+def test_concurrent_writers_in_threads(tmp_path: Path) -> None:
+    errors: list[BaseException] = []
+
+    def job(i: int) -> None:
+        try:
+            write(tmp_path / f"t{i}.rrd", f"t{i}", make_trace(150 + 50 * i, 1, seed=i))
+        except BaseException as exc:  # pragma: no cover - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=job, args=(i,)) for i in range(3)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert not errors
+    for i in range(3):
+        assert read_entity_rows(tmp_path / f"t{i}.rrd")["/world/own_ship"] == 150 + 50 * i
+
+
+def test_merge_contains_both_recordings(tmp_path: Path) -> None:
+    a = write(tmp_path / "a.rrd", "item_a", make_trace(200, 1, seed=3))
+    b = write(tmp_path / "b.rrd", "item_b", make_trace(250, 2, seed=4))
+    out = merge_recordings([a, b, tmp_path / "missing.rrd"], tmp_path / "session" / "merged.rrd")
+    ids = {s.recording_id for s in RrdReader(out).recordings()}
+    assert ids == {recording_id("item_a"), recording_id("item_b")}
+    assert subprocess.run([rerun_cli(), "rrd", "verify", str(out)], capture_output=True).returncode == 0
+    assert not [p for p in out.parent.iterdir() if p.name != "merged.rrd"]
+    with pytest.raises(ValueError):
+        merge_recordings([tmp_path / "missing.rrd"], tmp_path / "x.rrd")
+
+
+# ------------------------------------------------------------------------------------------ viewer
+
+
+def _vulkan_missing() -> str | None:
+    if ctypes.util.find_library("vulkan") is None:
+        return "no libvulkan (install Debian's mesa-vulkan-drivers: apt-get install -y mesa-vulkan-drivers)"
+    if not glob.glob("/usr/share/vulkan/icd.d/*.json") and not glob.glob("/etc/vulkan/icd.d/*.json"):
+        return "no Vulkan ICD (install Debian's mesa-vulkan-drivers: apt-get install -y mesa-vulkan-drivers)"
+    return None
+
+
+def test_native_viewer_screenshot_not_blank(tmp_path: Path) -> None:
+    reason = _vulkan_missing()
+    if reason:
+        pytest.skip(reason)
+    image = pytest.importorskip("PIL.Image")
+    rrd = write(tmp_path / "shot.rrd", "shot", make_trace(300, 2))
+    png = tmp_path / "shot.png"
+    proc = subprocess.run(recorder.screenshot_command(rrd, png), capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "RUST_LOG": "error"})
+    if proc.returncode != 0 and "adapter" in proc.stderr.lower():
+        pytest.skip(f"no usable Vulkan adapter: {proc.stderr.strip()[-300:]}")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    pixels = np.asarray(image.open(png).convert("L"), dtype=np.float64)
+    assert pixels.shape[0] >= 720 and pixels.shape[1] >= 1280
+    assert pixels.std() > 10.0, f"screenshot looks blank (std {pixels.std():.1f})"

@@ -1,0 +1,82 @@
+"""Own-ship sensors: noise statistics, GNSS sample-and-hold, config validation, cost per read."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from pytest_mass.errors import ScenarioError
+from pytest_mass.sensors import OwnSensorConfig, OwnShipSensors
+from pytest_mass.yamlio import load_yaml_text
+
+
+def _read(s, t, pos=(100.0, 200.0), hdg=1.0, sog=5.0, cog=1.1):
+    return s.read(t, np.array(pos), hdg, sog, cog, 0.01, 4.8, 0.05, 80.0)
+
+
+def test_noise_statistics():
+    cfg = OwnSensorConfig(gnss_period_s=0.1)
+    s = OwnShipSensors(cfg, np.random.default_rng(42))
+    rows = [_read(s, 0.1 * i) for i in range(20000)]
+    pos = np.array([r.position_m for r in rows]) - [100.0, 200.0]
+    hdg = np.array([r.heading_rad for r in rows]) - 1.0
+    log = np.array([r.speed_mps for r in rows]) - 4.8
+    rate = np.array([r.yaw_rate_rps for r in rows]) - 0.01
+    for x, sig in ((pos[:, 0], cfg.gnss_sigma_m), (pos[:, 1], cfg.gnss_sigma_m), (hdg, math.radians(cfg.gyro_sigma_deg)),
+                   (log, cfg.log_sigma_mps), (rate, math.radians(cfg.gyro_rate_sigma_dps))):
+        assert abs(x.mean()) < 4 * sig / math.sqrt(x.size)
+        assert x.std() == pytest.approx(sig, rel=0.03)
+    assert abs(np.corrcoef(pos[:, 0], pos[:, 1])[0, 1]) < 0.03
+
+
+def test_gnss_sample_and_hold():
+    s = OwnShipSensors(OwnSensorConfig(gnss_period_s=1.0), np.random.default_rng(0))
+    a = _read(s, 0.0).position_m
+    b = _read(s, 0.5, pos=(500.0, 500.0)).position_m
+    c = _read(s, 1.0, pos=(500.0, 500.0)).position_m
+    assert np.array_equal(a, b) and np.hypot(*(c - 500.0)) < 20.0
+    # heading is fresh every call
+    assert _read(s, 1.1).heading_rad != _read(s, 1.2).heading_rad
+
+
+def test_deterministic_with_seed():
+    r1 = _read(OwnShipSensors(OwnSensorConfig(), np.random.default_rng(7)), 0.0)
+    r2 = _read(OwnShipSensors(OwnSensorConfig(), np.random.default_rng(7)), 0.0)
+    assert np.array_equal(r1.position_m, r2.position_m) and r1.heading_rad == r2.heading_rad
+
+
+def test_zero_noise_is_truth():
+    cfg = OwnSensorConfig(**{f: 0.0 for f in OwnSensorConfig.__dataclass_fields__ if f != "gnss_period_s"})
+    r = _read(OwnShipSensors(cfg, np.random.default_rng(0)), 0.0)
+    assert np.array_equal(r.position_m, [100.0, 200.0]) and r.heading_rad == 1.0 and r.sog_mps == 5.0
+
+
+def test_cheap_per_call():
+    s = OwnShipSensors(OwnSensorConfig(), np.random.default_rng(0))
+    pos = np.array([0.0, 0.0])
+    t0 = time.perf_counter()
+    for i in range(20000):
+        s.read(i * 0.1, pos, 0.0, 5.0, 0.0, 0.0, 5.0, 0.0, 80.0)
+    assert (time.perf_counter() - t0) / 20000 < 20e-6
+
+
+def test_from_mapping_and_errors():
+    text = "own_ship:\n  sensors:\n    gnss_sigma_m: 3\n    gyro_sigmadeg: 0.1\n"
+    data, lines = load_yaml_text(text)
+    with pytest.raises(ScenarioError) as e:
+        OwnSensorConfig.from_mapping(data["own_ship"]["sensors"], file="s.yaml", lines=lines)
+    err = e.value
+    assert err.line == 4 and err.field == "own_ship.sensors.gyro_sigmadeg" and "did you mean 'gyro_sigma_deg'" in str(err)
+    data, lines = load_yaml_text("own_ship:\n  sensors:\n    gnss_sigma_m: -3\n")
+    with pytest.raises(ScenarioError, match=">= 0") as e:
+        OwnSensorConfig.from_mapping(data["own_ship"]["sensors"], file="s.yaml", lines=lines)
+    assert e.value.line == 3
+    with pytest.raises(ScenarioError, match="finite number"):
+        OwnSensorConfig.from_mapping({"log_sigma_mps": "x"})
+    with pytest.raises(ScenarioError, match="> 0"):
+        OwnSensorConfig.from_mapping({"gnss_period_s": 0})
+    assert OwnSensorConfig.from_mapping({"gnss_sigma_m": 3}).gnss_sigma_m == 3.0
+    assert OwnSensorConfig.from_mapping(None) == OwnSensorConfig()
