@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -21,6 +22,7 @@ from .errors import MassError
 
 RRD_DEFAULT = "mass-rrd"
 _NAMES = pytest.StashKey[dict]()
+_PROFILES = pytest.StashKey[dict]()
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
@@ -48,6 +50,9 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                 help="also write one merged .rrd holding every item of the session.")
     parser.addini("mass_scenario_dirs", type="paths", default=[],
                   help="folders whose YAML files are scenarios (default: scenarios).")
+    parser.addini("mass_continue_on_collection_errors", type="bool", default=True,
+                  help="run the other items when a scenario file is invalid (default: true; it sets "
+                       "pytest's --continue-on-collection-errors).")
 
 
 def _profile_refs(config: pytest.Config, kind: str) -> list[Any] | None:
@@ -63,13 +68,22 @@ def _profile_refs(config: pytest.Config, kind: str) -> list[Any] | None:
     try:
         return [load_profile(n) for n in names]
     except MassError as exc:
-        raise pytest.UsageError(f"--{kind} {value}: {exc}") from None
+        raise pytest.UsageError(f"--{kind} {value}: {exc.message}") from None
 
 
 def pytest_configure(config: pytest.Config) -> None:
     config.addinivalue_line("markers", "mass: a pytest-mass scenario item")
     _paths.add_root(config.rootpath)
     config.stash[_NAMES] = {}
+    # --weather/--radar are resolved once, so a bad value is one usage error, not one per file
+    config.stash[_PROFILES] = {kind: _profile_refs(config, kind) for kind in ("weather", "radar")}
+    # a bad scenario file is a collection error of that file only: the other scenarios still run
+    if config.getini("mass_continue_on_collection_errors"):
+        config.option.continue_on_collection_errors = True
+    if config.getoption("mass_stack"):
+        for root in (config.invocation_params.dir, config.rootpath):  # `--mass-stack mymodule:MyStack`
+            if str(root) not in sys.path:
+                sys.path.insert(0, str(root))
     if not hasattr(config, "workerinput"):
         config.pluginmanager.register(MassSession(config), "mass-session")
     if not config.getoption("no_rrd") and not hasattr(config, "workerinput"):
@@ -122,8 +136,9 @@ class ScenarioFile(pytest.File):
             raise MassError(f"scenario name '{sc.name}' is already used by {names[sc.name]}; names must be "
                             "unique across the session", file=self.path, line=sc.line_of("name"), field="name")
         names[sc.name] = self.path
-        weathers = _profile_refs(self.config, "weather") or [None]
-        radars = _profile_refs(self.config, "radar") or [None]
+        profiles = self.config.stash[_PROFILES]
+        weathers = profiles["weather"] or [None]
+        radars = profiles["radar"] or [None]
         from .api import _radar, _weather
 
         for w in weathers:
@@ -137,10 +152,10 @@ class ScenarioFile(pytest.File):
                     item.add_marker(m)
                 yield item
 
-    def repr_failure(self, excinfo, style=None):  # type: ignore[override]
+    def repr_failure(self, excinfo):  # type: ignore[override]
         if isinstance(excinfo.value, MassError):
             return str(excinfo.value)
-        return super().repr_failure(excinfo, style=style)
+        return super().repr_failure(excinfo)
 
 
 class ScenarioFailure(Exception):

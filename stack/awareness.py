@@ -128,6 +128,7 @@ class AwarenessConfig:
     k_on: int = 2  # scans the arm condition must persist
     k_off: int = 3  # scans the release condition must persist
     max_range_m: float = 12000.0  # tracks beyond this are ignored
+    min_hits: int = 6  # a track must have this many hits before it can arm the trigger
 
 
 @dataclass(slots=True)
@@ -190,7 +191,8 @@ class Awareness:
             upper = d_eff + cfg.k_sigma * sig
             lower = d_eff - cfg.k_sigma * sig
             if not a.active:
-                arm = rng < cfg.max_range_m and 0.0 < tcpa < cfg.t_max_s and (
+                mature = getattr(trk, "hits", cfg.min_hits) >= cfg.min_hits
+                arm = mature and rng < cfg.max_range_m and 0.0 < tcpa < cfg.t_max_s and (
                     upper < cfg.d_safe_m or (tcpa < cfg.t_urgent_s and lower < cfg.d_safe_m))
                 a.on_count = a.on_count + 1 if arm else 0
                 a.encounter = geometry if (tcpa > 0.0 and lower < cfg.d_release_m) else "none"

@@ -101,6 +101,7 @@ class BaselineStack:
         self.ca_active = False
         self.hold_until_s = -math.inf
         self.desired_heading_rad = 0.0
+        self.guidance_heading_rad = 0.0
         self.desired_speed_mps = self.cruise_mps
         self.tracks: tuple[TrackReport, ...] = ()
         self.tracks_updated = False
@@ -124,10 +125,12 @@ class BaselineStack:
         guid = self.reroute_guidance if len(self.reroute) else self.route_guidance
         psi_d = guid.update(own.east_m, own.north_m, self.dt_s)
         u_d = self.reroute_speed_mps if len(self.reroute) else self.cruise_mps
-        self.desired_heading_rad = psi_d
+        self.guidance_heading_rad = psi_d
         self.desired_speed_mps = u_d
         # control (every step)
         rudder = self.autopilot.update(psi_d, own.heading_rad, own.yaw_rate_rps, own.speed_mps, self.dt_s)
+        # the reported desired heading is the autopilot's (rate-limited, feasible) heading setpoint
+        self.desired_heading_rad = self.autopilot.psi_ref
         rpm = self.speed_ctl.update(u_d, own.speed_mps, self.dt_s)
         return Command(rudder, rpm)
 

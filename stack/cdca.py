@@ -10,8 +10,11 @@ track's position standard deviation (the uncertainty-aware VO).
 
 Candidate (course, speed) pairs around the route course are scored with
 
-    J = w_course dchi^2 + w_speed ((u_d - u)/u_d)^2 + w_hyst (chi - chi_prev)^2
+    J = (w_course dchi^2 + w_speed ((u_d - u)/u_d)^2 + w_hyst (chi - chi_prev)^2) (0.5 + T_res/T_ref)
         + w_port max(0, -dchi) + w_side [wrong passing side] + w_risk sum (1 - margin/R_comfort)+
+
+(``T_res``: the latest TCPA of the active threats under the candidate, i.e. how long the
+deviation must be held; it stops the planner from running parallel to a threat for ever)
 
 where the COLREG terms apply to tracks whose encounter requires action (head-on, Rule 14, and
 give-way crossing, Rule 15: starboard alteration, pass the target on the own port side / astern of
@@ -51,6 +54,7 @@ class CDCAConfig:
     speed_factors: tuple[float, ...] = (1.0, 0.75, 0.5)
     static_horizon_m: float = 2500.0
     static_lateral_m: float = 40.0  # half beam plus a margin, checked either side of the path
+    resolve_time_ref_s: float = 300.0  # deviation cost x (0.5 + time to resolve the encounter / this)
     w_course: float = 1.0
     w_speed: float = 6.0
     w_hyst: float = 1.5
@@ -194,6 +198,13 @@ class VelocityObstacleCDCA:
                 d_min, m = vo_min_distance(p_rel, v_t, v_cand, horizon)
             in_vo = d_min < radius[None, :]
             violation = np.clip((radius[None, :] - d_min) / radius[None, :], 0.0, None).max(axis=1)
+            active = np.array([o.active for o in obs])
+            if active.any():  # deviation cost grows with the time the manoeuvre must be held
+                w_a = v_t[None, active, :] - v_cand[:, None, :]
+                p_a = p_rel[None, active, :]
+                tc = -(p_a * w_a).sum(-1) / np.maximum((w_a * w_a).sum(-1), 1e-12)
+                t_res = np.clip(tc, 0.0, horizon).max(axis=1)
+                cost *= 0.5 + t_res / cfg.resolve_time_ref_s
             margin = (d_min - radius[None, :]) / ((cfg.comfort_factor - 1.0) * radius[None, :])
             cost += cfg.w_risk * np.clip(1.0 - margin, 0.0, 1.0).sum(axis=1)
             give_way = np.array([o.active and o.encounter in GIVE_WAY for o in obs])

@@ -28,10 +28,10 @@ def _wrap(a: float) -> float:
 class HeadingAutopilotConfig:
     """Autopilot tuning for the S175 (see stack/README.md for the identification)."""
 
-    nomoto_k_per_s: float = 0.10  # K at the reference speed (r / delta, 1/s)
-    nomoto_t_s: float = 30.0  # T at the reference speed
+    nomoto_k_per_s: float = 0.11  # K at the reference speed (r / delta, 1/s), S175 5-deg step fit
+    nomoto_t_s: float = 33.0  # T at the reference speed
     ref_speed_mps: float = 10.0
-    wn_rps: float = 0.06  # closed-loop natural frequency
+    wn_rps: float = 0.10  # closed-loop natural frequency
     zeta: float = 1.0
     max_rudder_rad: float = math.radians(10.0)
     max_ref_rate_rps: float = math.radians(0.45)  # reference-model turn-rate limit
@@ -92,9 +92,11 @@ class HeadingAutopilot:
 
 @dataclass(slots=True)
 class SpeedControllerConfig:
-    # steady shaft speed vs speed through water of the S175 (rpm at m/s), linearly interpolated
-    map_speed_mps: tuple[float, ...] = (0.0, 3.0, 5.0, 7.0, 9.0, 10.0, 12.0, 14.0)
-    map_rpm: tuple[float, ...] = (0.0, 29.0, 48.0, 67.0, 87.0, 96.0, 116.0, 136.0)
+    # steady shaft speed vs speed through water of the S175 in calm water (rpm at m/s), linearly
+    # interpolated: the ship's speed trial (tabulated from pytest_mass.vessels.steady_rpm_for_speed,
+    # 9.55 rpm per m/s)
+    map_speed_mps: tuple[float, ...] = (0.0, 2.0, 5.0, 7.0, 10.0, 13.0, 16.0)
+    map_rpm: tuple[float, ...] = (0.0, 19.1, 47.8, 66.9, 95.5, 124.2, 152.8)
     kp_rpm_per_mps: float = 10.0
     ki_rpm_per_m: float = 0.3
     min_rpm: float = 5.0  # keep the shaft turning (the model needs n > 0)

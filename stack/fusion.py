@@ -54,6 +54,7 @@ class OwnShipFilter:
     k_pos: float = 0.02
     k_vel: float = 0.05
     k_psi: float = 0.2
+    k_rate: float = 0.05  # rate-gyro low-pass (time constant ~2 s at 0.1 s steps)
     east_m: float = 0.0
     north_m: float = 0.0
     v_east_mps: float = 0.0
@@ -93,7 +94,7 @@ class OwnShipFilter:
         self.east_m = e_pred + kp * (pe - e_pred)
         self.north_m = n_pred + kp * (pn - n_pred)
         r = float(own.yaw_rate_rps)
-        self.yaw_rate_rps = r
+        self.yaw_rate_rps += self.k_rate * (r - self.yaw_rate_rps)
         psi_pred = self.heading_rad + r * dt
         self.heading_rad = (psi_pred + self.k_psi * wrap_pi(float(own.heading_rad) - psi_pred)) % TWO_PI
         self.speed_mps += 0.2 * (float(own.speed_mps) - self.speed_mps)
@@ -107,10 +108,14 @@ class TrackerConfig:
     accel_sigma_mps2: float = 0.05  # white-noise acceleration; a 10 m/s ship turning at 0.5 deg/s: 0.09
     gate_chi2: float = 11.83  # chi-square(2) at P_G = 0.997
     p_detect: float = 0.85  # assumed for the track score
-    confirm_m: int = 3  # at least M hits ...
-    confirm_n: int = 5  # ... in the last N scans, and the score above llr_confirm
-    llr_confirm: float = 12.0  # confirm when the track score exceeds this (SPRT, Blackman 1999 6.2)
-    llr_delete_tentative: float = -3.0
+    confirm_m: int = 4  # at least M hits ...
+    confirm_n: int = 6  # ... in the last N scans, and the score above llr_confirm
+    llr_confirm: float = 24.0  # confirm when the track score exceeds this (SPRT, Blackman 1999 6.2)
+    llr_drop_tentative: float = 5.0  # delete a tentative track this far below its peak score
+    max_misses_tentative: int = 2
+    use_amplitude: bool = True  # amplitude (SNR) likelihood ratio in the track score
+    amplitude_prior_snr_db: float = 10.0  # assumed mean target SNR
+    amplitude_llr_cap: float = 4.0
     llr_drop_confirmed: float = 7.0  # delete a confirmed track when its score falls this far below its peak
     llr_cap: float = 40.0
     max_misses_confirmed: int = 6  # consecutive missed scans before a confirmed track is dropped
@@ -119,8 +124,8 @@ class TrackerConfig:
     init_min_range_m: float = 150.0  # no initiation inside the sea-clutter ring
     use_radar_velocity: bool = True
     radar_velocity_inflation: float = 2.0
-    gnss_sigma_m: float = 3.0  # own-ship accuracy assumed (not in the interface)
-    heading_sigma_rad: float = math.radians(0.5)
+    gnss_sigma_m: float = 2.0  # own-ship accuracy assumed (not in the interface)
+    heading_sigma_rad: float = math.radians(0.15)  # of the filtered gyro heading
     merge_distance_m: float = 60.0
     clutter_bins_m: tuple[float, ...] = (0.0, 500.0, 1000.0, 1500.0, 2500.0, 4000.0, 6000.0, 9000.0, 15000.0, 50000.0)
     clutter_forget: float = 0.05  # exponential forgetting of the clutter map per scan
@@ -200,7 +205,9 @@ class Tracker:
     detections not used by confirmed tracks, over the ring's area), so dense sea clutter near the
     own ship makes every hit there weaker evidence and false tracks do not confirm. Initiation is
     two-point: an unassigned detection waits one scan; a detection of the next scan that gates with
-    it (velocity prior ``N(0, sigma_v0^2)`` or the radar's velocity) starts a tentative track.
+    it (velocity prior ``N(0, sigma_v0^2)`` or the radar's velocity) starts a tentative track. Each
+    hit also carries the amplitude likelihood ratio of its SNR (:meth:`amplitude_llr`): ships
+    echo far above the detection threshold, clutter crossings sit at it.
     """
 
     def __init__(self, config: TrackerConfig | None = None) -> None:
@@ -213,17 +220,42 @@ class Tracker:
         self._bin_edges = edges
         self._bin_area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
         self._clutter_count = self._bin_area * cfg.clutter_density_prior_per_m2
-        # pending single detections of the previous scan: z (P,2), R (P,2,2), vel (P,2), vel ok, sig_v
-        self._pending: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        # pending single detections of the previous scan: z (P,2), R (P,2,2), vel (P,2), vel ok, sig_v, amp
+        self._pending: tuple[np.ndarray, ...] | None = None
         self._pending_t = 0.0
+        self._threshold_db: float | None = None
 
     # ---------------------------------------------------------------- helpers
     def clutter_density(self, range_m: np.ndarray) -> np.ndarray:
         k = np.clip(np.searchsorted(self._bin_edges, range_m, side="right") - 1, 0, len(self._bin_area) - 1)
         return np.maximum(self._clutter_count[k] / self._bin_area[k], self.config.clutter_density_floor_per_m2)
 
-    def _hit_llr(self, d2: float, det_s: float, beta: float) -> float:
-        return math.log(self.config.p_detect) - math.log(beta) - _LN_2PI - 0.5 * math.log(det_s) - 0.5 * d2
+    def _hit_llr(self, d2: float, det_s: float, beta: float, amp: float = 0.0) -> float:
+        return math.log(self.config.p_detect) - math.log(beta) - _LN_2PI - 0.5 * math.log(det_s) - 0.5 * d2 + amp
+
+    def amplitude_llr(self, snr_db: np.ndarray) -> np.ndarray:
+        """Amplitude log-likelihood ratio target/clutter of each detection (Lerro & Bar-Shalom 1993).
+
+        Above the detection threshold ``T`` (estimated as the lowest SNR ever reported: clutter and
+        noise crossings sit at the threshold), clutter power is exponential, ``p_c = exp(-(X - T))``,
+        and a Swerling-I target of mean SNR ``S`` gives ``p_t = exp(-(X - T)/(1 + S))/(1 + S)``:
+        ``ln LR = -ln(1 + S) + (X - T) S / (1 + S)``, clipped to +-cap.
+        """
+        cfg = self.config
+        if not cfg.use_amplitude or len(snr_db) == 0:
+            return np.zeros(len(snr_db))
+        x = np.asarray(snr_db, float)
+        ok = np.isfinite(x)
+        if ok.any():
+            lo = float(x[ok].min())
+            self._threshold_db = lo if self._threshold_db is None else min(self._threshold_db, lo)
+        if self._threshold_db is None:
+            return np.zeros(len(x))
+        s0 = 10.0 ** (cfg.amplitude_prior_snr_db / 10.0)
+        X = 10.0 ** (np.minimum(np.where(ok, x, self._threshold_db), 60.0) / 10.0)
+        T = 10.0 ** (self._threshold_db / 10.0)
+        llr = -math.log1p(s0) + (X - T) * s0 / (1.0 + s0)
+        return np.clip(llr, -cfg.amplitude_llr_cap, cfg.amplitude_llr_cap)
 
     def _update_track(self, trk: Track, z: np.ndarray, R: np.ndarray, vel: np.ndarray, v_ok: bool,
                       sig_v: float) -> None:
@@ -260,6 +292,7 @@ class Tracker:
         sig_v = np.asarray(scan.sigma_velocity_mps, float).reshape(n_det) * cfg.radar_velocity_inflation
         v_ok = np.isfinite(vel).all(axis=1) & np.isfinite(sig_v) & (sig_v > 0) & cfg.use_radar_velocity
         beta = self.clutter_density(rng_m)
+        amp = self.amplitude_llr(np.asarray(scan.snr_db, float).reshape(n_det))
         assigned = np.zeros(n_det, bool)
         used_by_confirmed = np.zeros(n_det, bool)
         n_trk = len(self.tracks)
@@ -277,7 +310,8 @@ class Tracker:
                 if d2[i, j] > cfg.gate_chi2:
                     continue
                 trk = self.tracks[i]
-                trk.llr = min(cfg.llr_cap, trk.llr + self._hit_llr(float(d2[i, j]), float(det[i, j]), float(beta[j])))
+                trk.llr = min(cfg.llr_cap, trk.llr + self._hit_llr(float(d2[i, j]), float(det[i, j]), float(beta[j]),
+                                                                   float(amp[j])))
                 self._update_track(trk, z[j], R[j], vel[j], bool(v_ok[j]), float(sig_v[j]))
                 hit[i] = True
                 assigned[j] = True
@@ -302,7 +336,7 @@ class Tracker:
                 trk.history.append(bool(hit[i]))
                 if trk.llr >= cfg.llr_confirm and sum(trk.history[-cfg.confirm_n:]) >= cfg.confirm_m:
                     trk.confirmed = True
-                elif trk.llr < cfg.llr_delete_tentative:
+                elif trk.llr < trk.llr_peak - cfg.llr_drop_tentative or trk.misses > cfg.max_misses_tentative:
                     continue
             elif trk.misses >= cfg.max_misses_confirmed or trk.llr < trk.llr_peak - cfg.llr_drop_confirmed:
                 continue
@@ -314,7 +348,7 @@ class Tracker:
         free = np.flatnonzero(~assigned & (rng_m >= cfg.init_min_range_m))
         used = np.zeros(len(free), bool)
         if self._pending is not None and len(free) and len(self._pending[0]):
-            pz, pR, pv, pok, psig = self._pending
+            pz, pR, pv, pok, psig, pamp = self._pending
             dt = t - self._pending_t
             var_v = np.where(pok, psig**2, cfg.init_velocity_sigma_mps**2)
             pred = pz + np.where(pok[:, None], pv, 0.0) * dt
@@ -338,15 +372,16 @@ class Tracker:
                 kf.predict(F=F, Q=Q)
                 trk = Track(self._next_id, kf, t)
                 self._next_id += 1
-                llr0 = self._hit_llr(0.0, float(pR[i, 0, 0] * pR[i, 1, 1] - pR[i, 0, 1] ** 2), float(beta[j]))
-                trk.llr = llr0 + self._hit_llr(float(d2[i, jj]), float(det[i, jj]), float(beta[j]))
+                llr0 = self._hit_llr(0.0, float(pR[i, 0, 0] * pR[i, 1, 1] - pR[i, 0, 1] ** 2), float(beta[j]),
+                                     float(pamp[i]))
+                trk.llr = llr0 + self._hit_llr(float(d2[i, jj]), float(det[i, jj]), float(beta[j]), float(amp[j]))
                 trk.llr = min(trk.llr, cfg.llr_confirm - 1e-6)  # two hits never confirm on their own
                 trk.llr_peak = trk.llr
                 self._update_track(trk, z[j], R[j], vel[j], bool(v_ok[j]), float(sig_v[j]))
                 self.tracks.append(trk)
                 used[jj] = True
         rest = free[~used]
-        self._pending = (z[rest], R[rest], vel[rest], v_ok[rest], sig_v[rest])
+        self._pending = (z[rest], R[rest], vel[rest], v_ok[rest], sig_v[rest], amp[rest])
         self._pending_t = t
 
     def _merge(self, tracks: list[Track]) -> list[Track]:

@@ -9,6 +9,12 @@ from pathlib import Path
 
 import pytest
 
+# import the world before any in-process run: pytester drops modules first imported inside a run, and
+# NumPy/SciPy extension modules cannot be imported twice in one process
+import pytest_mass.recording  # noqa: F401
+import pytest_mass.runner  # noqa: F401
+import stack.baseline  # noqa: F401
+
 SHORT = """\
 name: {name}
 duration_s: {duration}
@@ -185,3 +191,15 @@ def test_deterministic_serially_and_under_xdist(project, tmp_path):
     assert len(seeds) == 2  # seeds differ per item id
     other = _report_rows(project, tmp_path / "d.jsonl", "--weather", "severe", "--mass-seed", "99")
     assert {s for s, _ in other.values()}.isdisjoint(seeds)
+
+
+def test_main_job_selects_exactly_one_item_in_this_repo():
+    """README's main job: `pytest -k imazu_12 --weather severe` selects the one IMAZU item, nothing else."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-m", "pytest", "--collect-only", "-q", "-k", "imazu_12", "--weather",
+                          "severe", "-p", "no:cacheprovider"], cwd=root, capture_output=True, text=True, timeout=300)
+    ids = [ln for ln in out.stdout.splitlines() if "::" in ln]
+    assert ids == ["scenarios/imazu/imazu_12.yaml::imazu_12[severe-nominal]"], out.stdout + out.stderr

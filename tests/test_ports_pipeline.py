@@ -65,7 +65,7 @@ def test_feather_merge_smooths_a_survey_seam(tmp_path: Path) -> None:
     r = _raster()
     d = r.depth_m
     a = Raster(d[:, :150], r.transform, r.crs)
-    t_b = r.transform * Affine.translation(100, 0)
+    t_b = r.transform @ Affine.translation(100, 0)
     b = Raster(d[:, 100:] + 1.0, t_b, r.crs)  # the second survey reads 1 m deeper
     pa = write_raster(tmp_path / "a.tif", a, dtype="float32")
     pb = write_raster(tmp_path / "b.tif", b, dtype="float32")
@@ -158,7 +158,7 @@ def test_mismatched_crs_refused_or_reprojected(tmp_path: Path) -> None:
 
 def test_mismatched_resolution_refused(tmp_path: Path) -> None:
     r = _raster()
-    coarse = Raster(r.depth_m[::2, ::2], r.transform * Affine.scale(2), r.crs)
+    coarse = Raster(r.depth_m[::2, ::2], r.transform @ Affine.scale(2), r.crs)
     pa = write_raster(tmp_path / "a.tif", r, dtype="float32")
     pb = write_raster(tmp_path / "coarse.tif", coarse, dtype="float32")
     with pytest.raises(PortError, match="coarse.tif.*resolution"):

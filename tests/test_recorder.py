@@ -36,7 +36,7 @@ N_STEPS = 600  # 60 s at 0.1 s
 PI_ROWS = [("min_cpa_m", 412.3, ">= 300 m", "pass"), ("colreg_ok", False, "True", "FAIL"),
            ("path_length_m", 5400.0, "", "info")]
 PIS = {"min_cpa_m": 412.3, "colreg_ok": False, "path_length_m": 5400.0}
-PROPS = {"scenario": {"name": "imazu_12", "goal_m": [0.0, 4000.0], "own": {"length_m": 60.0}},
+PROPS = {"scenario": {"name": "imazu_99", "goal_m": [0.0, 4000.0], "own": {"length_m": 60.0}},
          "weather": {"profile": "severe", "hs_m": 3.5}, "radar": {"max_range_m": 11000.0, "scan_period_s": 2.5}}
 
 
@@ -63,7 +63,7 @@ def trace() -> Trace:
 @pytest.fixture(scope="module")
 def rrd(tmp_path_factory: pytest.TempPathFactory, trace: Trace) -> Path:
     out = tmp_path_factory.mktemp("rrd")
-    return write(recording_path(out, "imazu_12[severe-nominal]"), "imazu_12[severe-nominal]", trace)
+    return write(recording_path(out, "imazu_99[severe-nominal]"), "imazu_99[severe-nominal]", trace)
 
 
 def _scan_rows(t: np.ndarray) -> int:
@@ -74,7 +74,7 @@ def _scan_rows(t: np.ndarray) -> int:
 
 
 @pytest.mark.parametrize(("item_id", "name"), [
-    ("imazu_12[severe-nominal]", "imazu_12-severe-nominal.rrd"),
+    ("imazu_99[severe-nominal]", "imazu_99-severe-nominal.rrd"),
     ("tests/test_x.py::test_y[a b]", "tests-test_x.py-test_y-a-b.rrd"),
     ("weird/../../id", "weird-..-..-id.rrd"),
     ("[]", "recording.rrd"),
@@ -148,11 +148,11 @@ def test_store_ids_blueprint_and_properties(rrd: Path) -> None:
     reader = RrdReader(rrd)
     (store,) = reader.recordings()
     assert store.application_id == APPLICATION_ID
-    assert store.recording_id == recording_id("imazu_12[severe-nominal]")
+    assert store.recording_id == recording_id("imazu_99[severe-nominal]")
     assert len(reader.blueprints()) == 1  # the default blueprint is embedded
     props = read_properties(rrd)
-    assert props[""]["RecordingInfo:name"] == "imazu_12[severe-nominal]"
-    assert props["scenario"]["name"] == "imazu_12"
+    assert props[""]["RecordingInfo:name"] == "imazu_99[severe-nominal]"
+    assert props["scenario"]["name"] == "imazu_99"
     assert props["scenario"]["goal_m"] == [0.0, 4000.0]
     assert props["scenario"]["own.length_m"] == 60.0
     assert props["weather"] == {"profile": "severe", "hs_m": 3.5}

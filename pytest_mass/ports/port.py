@@ -188,6 +188,66 @@ def _bilinear(grid: np.ndarray, fx: np.ndarray, fy: np.ndarray) -> np.ndarray:
     return np.where(inside, out, np.nan)
 
 
+def _los_numpy(land_flat: np.ndarray, nyp: int, nxp: int, x0: float, y0: float, x1: np.ndarray,
+               y1: np.ndarray) -> np.ndarray:
+    """Ray marching in NumPy: sample every ray at one-cell steps (nearest cell)."""
+    dx = x1 - x0
+    dy = y1 - y0
+    length = np.sqrt(dx * dx + dy * dy)
+    n = min(int(math.ceil(float(length.max()))) + 1, 200_000)
+    frac = np.arange(n, dtype=np.float32)[None, :] * (1.0 / np.maximum(length, 1e-9)).astype(np.float32)[:, None]
+    np.minimum(frac, np.float32(1.0), out=frac)
+    col = frac * dx.astype(np.float32)[:, None]
+    col += np.float32(x0 + 0.5)
+    row = frac * dy.astype(np.float32)[:, None]
+    row += np.float32(y0 + 0.5)
+    np.clip(col, 0, nxp - 1, out=col)
+    np.clip(row, 0, nyp - 1, out=row)
+    idx = row.astype(np.int32)
+    idx *= nxp
+    idx += col.astype(np.int32)
+    return ~land_flat[idx].any(axis=1)
+
+
+def _make_los_kernel():  # pragma: no cover - exercised through LocalChart.line_of_sight
+    """The same ray marching compiled with numba (stops at the first land cell), or None."""
+    try:
+        import numba
+    except ImportError:
+        return None
+
+    @numba.njit(cache=True, nogil=True)
+    def kernel(land, x0, y0, x1, y1):
+        nyp, nxp = land.shape
+        k = x1.shape[0]
+        out = np.ones(k, dtype=np.bool_)
+        for r in range(k):
+            dx = x1[r] - x0
+            dy = y1[r] - y0
+            length = math.sqrt(dx * dx + dy * dy)
+            n = int(math.ceil(length)) + 1
+            if n > 200_000:
+                n = 200_000
+            inv = 1.0 / length if length > 1e-9 else 0.0
+            for s in range(n):
+                f = s * inv
+                if f > 1.0:
+                    f = 1.0
+                c = int(x0 + dx * f + 0.5)
+                i = int(y0 + dy * f + 0.5)
+                if c < 0 or i < 0 or c >= nxp or i >= nyp:
+                    continue
+                if land[i, c]:
+                    out[r] = False
+                    break
+        return out
+
+    return kernel
+
+
+_los_kernel = _make_los_kernel()
+
+
 # ----------------------------------------------------------------------------------------------
 # Local chart
 
@@ -310,24 +370,13 @@ class LocalChart:
         if self.is_open_sea or p1.shape[0] == 0:
             return np.ones(p1.shape[0], dtype=bool)
         p0 = np.asarray(p0_m, dtype=np.float64).reshape(2)
-        inv = self._inv
-        x0 = (p0[0] - self._e0) * inv + 1.0  # padded-grid fractional index
-        y0 = (p0[1] - self._n0) * inv + 1.0
-        dx = (p1[:, 0] - p0[0]) * inv
-        dy = (p1[:, 1] - p0[1]) * inv
-        length = np.sqrt(dx * dx + dy * dy)
-        n = int(math.ceil(float(length.max()))) + 1 if length.size else 1
-        if n > 200_000:
-            n = 200_000
-        frac = np.arange(n, dtype=np.float64)[None, :] / np.maximum(length, 1e-9)[:, None]
-        np.minimum(frac, 1.0, out=frac)
-        nxp = self._nx + 2
-        col = np.rint(x0 + dx[:, None] * frac)
-        row = np.rint(y0 + dy[:, None] * frac)
-        np.clip(col, 0, nxp - 1, out=col)
-        np.clip(row, 0, self._ny + 1, out=row)
-        idx = (row * nxp + col).astype(np.intp)
-        return ~self._land_flat[idx].any(axis=1)
+        x0 = (p0[0] - self._e0) * self._inv + 1.0  # padded-grid fractional index
+        y0 = (p0[1] - self._n0) * self._inv + 1.0
+        x1 = (p1[:, 0] - self._e0) * self._inv + 1.0
+        y1 = (p1[:, 1] - self._n0) * self._inv + 1.0
+        if _los_kernel is not None:
+            return _los_kernel(self._land_pad, x0, y0, x1, y1)
+        return _los_numpy(self._land_flat, self._ny + 2, self._nx + 2, x0, y0, x1, y1)
 
     # -- planning ---------------------------------------------------------------------------
     def occupancy(self, draft_m: float, ukc_m: float, cell_m: float | None = None) -> OccupancyGrid | None:
