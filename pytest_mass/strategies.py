@@ -262,18 +262,28 @@ def inline_profiles_supported() -> bool:
 
 @lru_cache(maxsize=1)
 def _radar_ranges() -> tuple[list[dict[str, Any]], dict[str, tuple[float, float]]]:
-    """The shipped radar profiles (as field mappings) and the min..max of the varied fields over them."""
-    from .radar import available_profiles, load_profile
+    """The shipped radar profiles (their file mappings) and the min..max of the varied fields over them.
+
+    A generated radar starts from one shipped profile's fields (so frequency, beamwidth, clutter
+    suppression ... stay coherent) and redraws :data:`RADAR_VARIED_FIELDS` within the shipped range.
+    """
+    from .radar import KIND, available_profiles
+    from .weather import read_mapping, resolve_profile_path
 
     bases: list[dict[str, Any]] = []
     for name in available_profiles():
-        p = load_profile(name)
-        bases.append({"name": name, "frequency_hz": p.frequency_hz, "beamwidth_deg": p.beamwidth_deg, "max_range_m": p.max_range_m,
-                      "min_range_m": p.min_range_m, "scan_rate_rpm": round(p.scan_rate_rpm, 6),
-                      "tracking_window_s": p.tracking_window_s, "pfa": p.pfa, "prf_hz": p.prf_hz,
-                      "antenna_height_m": p.antenna_height_m, "polarization": p.polarization,
-                      **{k: getattr(p, k) for k in RADAR_VARIED_FIELDS}})
-    ranges = {k: (min(b[k] for b in bases), max(b[k] for b in bases)) for k in RADAR_VARIED_FIELDS}
+        data, _ = read_mapping(resolve_profile_path(KIND, name, None))
+        data = _plain({k: v for k, v in data.items() if k != "description"})
+        data["name"] = name
+        for k in RADAR_VARIED_FIELDS:
+            if isinstance(data.get(k), str):  # YAML 1.1 reads 9.41e9 as a string; the loader accepts both
+                data[k] = float(data[k])
+        bases.append(data)
+    ranges: dict[str, tuple[float, float]] = {}
+    for k in RADAR_VARIED_FIELDS:
+        vals = [float(b[k]) for b in bases if isinstance(b.get(k), int | float) and not isinstance(b.get(k), bool)]
+        if vals:
+            ranges[k] = (min(vals), max(vals))
     return bases, ranges
 
 
@@ -295,7 +305,7 @@ def _choose_profile(draw: Draw, spec: str | Sequence[str] | None, kind: str) -> 
     bases, ranges = _radar_ranges()
     base = dict(draw.choice(bases))
     base_name = base.pop("name")
-    for k in RADAR_VARIED_FIELDS:
+    for k in ranges:
         lo, hi = ranges[k]
         base[k] = _round(draw.uniform(lo, hi), 6 if k == "dwell_s" else 1) if hi > lo else lo
     digest = hashlib.blake2b(json.dumps(base, sort_keys=True).encode(), digest_size=3).hexdigest()

@@ -151,10 +151,15 @@ class BaselineStack:
 
     def _route_course(self, pos: tuple[float, float]) -> float:
         """Course the ship would steer to resume its route from ``pos`` (pure pursuit on the path)."""
-        if self.context is None or self.context.occupancy is None:
-            return math.atan2(self.goal[0] - pos[0], self.goal[1] - pos[1]) % TWO_PI
-        target, _ = _project(self.global_path, pos, self.config.rejoin_lookahead_m)
+        target = self._route_point(pos)
         return math.atan2(target[0] - pos[0], target[1] - pos[1]) % TWO_PI
+
+    def _route_point(self, pos: tuple[float, float]) -> tuple[float, float]:
+        """The point the ship would head for on resuming its route (goal, or pure pursuit on a chart)."""
+        if self.context is None or self.context.occupancy is None:
+            return float(self.goal[0]), float(self.goal[1])
+        target, _ = _project(self.global_path, pos, self.config.rejoin_lookahead_m)
+        return float(target[0]), float(target[1])
 
     def _scan(self, obs: Observation) -> None:
         own = self.own
@@ -191,7 +196,7 @@ class BaselineStack:
                 obstacles.append(Obstacle((float(trk.x[0]), float(trk.x[1])), (float(trk.x[2]), float(trk.x[3])),
                                           sig, a.encounter, a.active, a.tcpa_s))
             if len(self.reroute) or self.cdca.needs_action(obstacles):
-                dec = self.cdca.decide(pos, chi_r, self.cruise_mps, obstacles, horizon, (ve, vn))
+                dec = self.cdca.decide(pos, chi_r, self.cruise_mps, obstacles, horizon, (ve, vn), self._route_point(pos))
                 self._set_reroute(pos, dec.course_rad, dec.speed_mps)
         elif was_active:
             self._end_avoidance(pos)

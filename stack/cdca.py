@@ -13,8 +13,9 @@ Candidate (course, speed) pairs around the route course are scored with
     J = (w_course dchi^2 + w_speed ((u_d - u)/u_d)^2 + w_hyst (chi - chi_prev)^2) (0.5 + T_res/T_ref)
         + w_port max(0, -dchi) + w_side [wrong passing side] + w_risk sum (1 - margin/R_comfort)+
 
-(``T_res``: the latest TCPA of the active threats under the candidate, i.e. how long the
-deviation must be held; it stops the planner from running parallel to a threat for ever)
+(``T_res``: how long the candidate must be held before resuming the route is safe, found by
+checking the route velocity on a time grid; it stops the planner from running parallel to a
+threat for ever, a classic failure of plain VO cost functions)
 
 where the COLREG terms apply to tracks whose encounter requires action (head-on, Rule 14, and
 give-way crossing, Rule 15: starboard alteration, pass the target on the own port side / astern of
@@ -47,6 +48,8 @@ class CDCAConfig:
     overtaking_factor: float = 0.75  # smaller radius when overtaking (low relative speed, Rule 13)
     turn_rate_rps: float = math.radians(0.4)  # own turn rate assumed for the manoeuvre delay
     delay_base_s: float = 10.0  # rudder and yaw build-up before any turn
+    speed_time_constant_s: float = 200.0  # speed changes take effect after this x |du|/u
+    look_ahead_s: float = 120.0  # separation after the manoeuvre, used when no candidate is free
     k_sigma: float = 2.0  # inflation: R = d_vo + k * position sigma of the track
     comfort_factor: float = 1.4  # soft margin up to comfort_factor * R
     horizon_s: float = 900.0
@@ -55,6 +58,10 @@ class CDCAConfig:
     static_horizon_m: float = 2500.0
     static_lateral_m: float = 40.0  # half beam plus a margin, checked either side of the path
     resolve_time_ref_s: float = 300.0  # deviation cost x (0.5 + time to resolve the encounter / this)
+    resolve_step_s: float = 20.0
+    resolve_max_s: float = 800.0
+    release_factor: float = 1.25  # resuming the route is safe when its DCPA exceeds this x R
+    w_resolve: float = 0.5
     w_course: float = 1.0
     w_speed: float = 6.0
     w_hyst: float = 1.5
@@ -163,7 +170,8 @@ class VelocityObstacleCDCA:
 
     def decide(self, own_m: tuple[float, float], route_course_rad: float, route_speed_mps: float,
                obstacles: list[Obstacle], horizon_s: float | None = None,
-               own_vel_mps: tuple[float, float] | None = None) -> Decision:
+               own_vel_mps: tuple[float, float] | None = None,
+               route_point_m: tuple[float, float] | None = None) -> Decision:
         """Best (course, speed) for the current situation.
 
         ``horizon_s`` caps the VO horizon (time to the goal); with the current own velocity
@@ -192,19 +200,31 @@ class VelocityObstacleCDCA:
             if own_vel_mps is not None:
                 v_now = np.asarray(own_vel_mps, float)
                 chi_now = math.atan2(v_now[0], v_now[1])
-                delay = cfg.delay_base_s + np.abs(wrap_pi_array(course - chi_now)) / (2.0 * cfg.turn_rate_rps)
-                d_min, m = vo_min_distance(p_rel, v_t, v_cand, horizon, v_now, delay)
+                u_now = max(float(np.hypot(*v_now)), 0.5)
+                delay = np.maximum(cfg.delay_base_s + np.abs(wrap_pi_array(course - chi_now)) / (2.0 * cfg.turn_rate_rps),
+                                   cfg.speed_time_constant_s * np.abs(speed - u_now) / u_now)
             else:
-                d_min, m = vo_min_distance(p_rel, v_t, v_cand, horizon)
+                v_now, delay = None, None
+            d_min, m = vo_min_distance(p_rel, v_t, v_cand, horizon, v_now, delay)
             in_vo = d_min < radius[None, :]
             violation = np.clip((radius[None, :] - d_min) / radius[None, :], 0.0, None).max(axis=1)
+            # when every candidate violates some VO (e.g. a threat already inside R), rank them by
+            # the separation they give after the manoeuvre has taken effect
+            t_look = np.minimum((delay if delay is not None else 0.0) + cfg.look_ahead_s, horizon)
+            if v_now is not None:
+                tau = np.minimum(delay, t_look)[:, None, None]
+                rel = p_rel[None] + (v_t[None] - v_now[None, None, :]) * tau \
+                    + (v_t[None] - v_cand[:, None, :]) * (t_look[:, None, None] - tau)
+            else:
+                rel = p_rel[None] + (v_t[None] - v_cand[:, None, :]) * np.asarray(t_look)[..., None, None]
+            d_look = np.minimum(np.hypot(rel[..., 0], rel[..., 1]), d_min + 1e9 * (d_min >= radius[None, :]))
+            violation = violation + np.clip((radius[None, :] - d_look) / radius[None, :], 0.0, None).max(axis=1)
             active = np.array([o.active for o in obs])
-            if active.any():  # deviation cost grows with the time the manoeuvre must be held
-                w_a = v_t[None, active, :] - v_cand[:, None, :]
-                p_a = p_rel[None, active, :]
-                tc = -(p_a * w_a).sum(-1) / np.maximum((w_a * w_a).sum(-1), 1e-12)
-                t_res = np.clip(tc, 0.0, horizon).max(axis=1)
+            if active.any() and route_point_m is not None:
+                t_res = self._resolve_time(p_rel[active], v_t[active], radius[active], v_cand, own_m,
+                                           route_point_m, route_speed_mps, horizon)
                 cost *= 0.5 + t_res / cfg.resolve_time_ref_s
+                cost += cfg.w_resolve * t_res / cfg.resolve_time_ref_s
             margin = (d_min - radius[None, :]) / ((cfg.comfort_factor - 1.0) * radius[None, :])
             cost += cfg.w_risk * np.clip(1.0 - margin, 0.0, 1.0).sum(axis=1)
             give_way = np.array([o.active and o.encounter in GIVE_WAY for o in obs])
@@ -232,6 +252,32 @@ class VelocityObstacleCDCA:
         idx = int(np.argmin(np.where(pool, score, np.inf)))
         self.prev_course_rad = float(course[idx])
         return Decision(float(course[idx]), float(speed[idx]), bool(free[idx]), bool(static_ok[idx]))
+
+    def _resolve_time(self, p_rel: np.ndarray, v_t: np.ndarray, radius: np.ndarray, v_cand: np.ndarray,
+                      own_m: tuple[float, float], route_point_m: tuple[float, float], speed_mps: float,
+                      horizon_s: float) -> np.ndarray:
+        """(C,) earliest time at which, having held the candidate, resuming the route is safe.
+
+        At each time ``t`` of a grid the own ship (at ``own + v t``) would turn towards
+        ``route_point_m`` at ``speed_mps``; that is safe when every active threat is then past
+        (TCPA <= 0) or its DCPA (within the remaining horizon) exceeds ``release_factor * R``.
+        """
+        cfg = self.config
+        ts = np.arange(0.0, cfg.resolve_max_s + 1e-9, cfg.resolve_step_s)  # (K,)
+        own = v_cand[:, None, :] * ts[None, :, None]  # (C, K, 2) relative to the current position
+        to_rp = np.asarray(route_point_m, float)[None, None, :] - np.asarray(own_m, float) - own
+        dist = np.hypot(to_rp[..., 0], to_rp[..., 1])
+        v_r = to_rp * (speed_mps / np.maximum(dist, 1e-6))[..., None]  # (C, K, 2)
+        pp = p_rel[None, None, :, :] + (v_t[None, None, :, :] - v_cand[:, None, None, :]) * ts[None, :, None, None]
+        w = v_t[None, None, :, :] - v_r[:, :, None, :]  # (C, K, M, 2)
+        w2 = np.maximum((w * w).sum(-1), 1e-12)
+        tc = -(pp * w).sum(-1) / w2
+        rem = np.maximum(horizon_s - ts, 0.0)[None, :, None]
+        tcl = np.clip(tc, 0.0, rem)
+        d = pp + w * tcl[..., None]
+        safe = ((tc <= 0.0) | (np.hypot(d[..., 0], d[..., 1]) > cfg.release_factor * radius[None, None, :])).all(-1)
+        first = np.argmax(safe, axis=1)
+        return np.where(safe.any(axis=1), ts[first], cfg.resolve_max_s * 1.5)
 
     def needs_action(self, obstacles: list[Obstacle]) -> bool:
         """Stand-on (Rule 17): keep course and speed unless some active threat requires action now."""
