@@ -89,6 +89,21 @@ def _path_length(points: np.ndarray) -> float:
     return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
 
 
+MIN_LEG_M = 10.0
+"""Route legs shorter than this (e.g. from the true start to the stack's estimated start) are dropped."""
+
+
+def _simplify_route(points: np.ndarray) -> np.ndarray:
+    """Drop points closer than MIN_LEG_M to the previous kept one (the last point always stays)."""
+    keep = [points[0]]
+    for p in points[1:]:
+        if np.hypot(*(p - keep[-1])) >= MIN_LEG_M:
+            keep.append(p)
+    if len(keep) == 1:
+        keep.append(points[-1])
+    return np.array(keep, float)
+
+
 def ca_episodes(t_s: np.ndarray, active: np.ndarray) -> list[tuple[float, float]]:
     """(start, end) times of each maximal run of ``active``."""
     a = np.concatenate([[False], active.astype(bool), [False]])
@@ -165,8 +180,9 @@ def compute_pis(trace: Trace, *, goal_m: np.ndarray, goal_radius_m: float) -> di
     pis["mpd_hull_m"] = hull_all
 
     # --- goal
-    goal_d = np.linalg.norm(pos - np.asarray(goal_m, float), axis=1)
-    reached = np.flatnonzero(goal_d <= goal_radius_m)
+    # squared distances, exactly as the runner's stop test, so the two never disagree at the boundary
+    d = pos - np.asarray(goal_m, float)
+    reached = np.flatnonzero(d[:, 0] ** 2 + d[:, 1] ** 2 <= goal_radius_m**2)
     i_end = int(reached[0]) if reached.size else len(t) - 1
     pis["goal_reached"] = bool(reached.size)
     pis["time_to_goal_s"] = float(t[reached[0]]) if reached.size else math.nan
@@ -186,10 +202,7 @@ def compute_pis(trace: Trace, *, goal_m: np.ndarray, goal_radius_m: float) -> di
     path_len = _path_length(pos[sl])
     pis["path_length_m"] = path_len
     route = trace.global_paths[0][1] if trace.global_paths else np.zeros((0, 2))
-    route = np.vstack([pos[:1], route]) if len(route) else np.vstack([pos[:1], np.asarray(goal_m, float)[None]])
-    route = route[np.r_[True, np.linalg.norm(np.diff(route, axis=0), axis=1) > 1e-6]]
-    if len(route) < 2:
-        route = np.vstack([pos[:1], np.asarray(goal_m, float)[None]])
+    route = _simplify_route(np.vstack([pos[:1], route if len(route) else np.asarray(goal_m, float)[None]]))
     pis["path_ratio"] = path_len / max(_path_length(route), 1e-9)
     a, b = route[:-1], route[1:]
     seg_d = _segment_point_distance(pos[sl, None, :], a[None], b[None])  # (n, legs)

@@ -129,3 +129,13 @@ def test_thresholds_and_table():
     assert [v.passed for v in verdicts] == [False, True, False, False]  # a missing PI fails
     table = format_table(verdicts, pis)
     assert "mpd_m" in table and ">= 500" in table and "FAIL" in table and "n/a" in table
+
+
+def test_max_heading_deviation_against_the_global_route():
+    tr = straight_trace(n=11)
+    tr.own_heading_rad[5:8] = np.radians(30.0)
+    # the stack planned from its (noisy) estimate 1 m off the true start: that tiny leg must not count
+    tr.global_paths = [(0.0, np.array([[-0.3, -0.9], [0.0, 1000.0]]))]
+    p = _pis(tr, goal=(0.0, 1000.0))
+    assert p["max_heading_deviation_deg"] == pytest.approx(30.0)
+    assert p["path_ratio"] == pytest.approx(100.0 / 1000.0, abs=1e-3)  # 100 m sailed of a 1000 m route
