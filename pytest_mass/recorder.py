@@ -329,8 +329,8 @@ def default_blueprint(trace: Trace | None = None, *, geo: bool = False, pi_table
 
     series = [
         plot("Speed [m/s]: actual vs desired", "/metrics/speed"),
-        plot("Heading [rad]: actual vs desired", "/metrics/heading"),
-        plot("Rudder [rad]", "/metrics/rudder"),
+        plot("Heading [deg, -180..180]: actual vs desired", "/metrics/heading"),
+        plot("Rudder [deg]", "/metrics/rudder"),
         plot("Shaft [rpm]", "/metrics/shaft"),
         plot("Distance to targets [m]", "/metrics/distance_m"),
         plot("UKC [m]", "/metrics/ukc_m"),
@@ -583,12 +583,17 @@ def _log_metrics(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
     _scalars(rec, "/metrics/speed/actual_mps", t, trace.own_sog_mps, name="SOG actual [m/s]", color=OWN_COLOR)
     _scalars(rec, "/metrics/speed/desired_mps", t, trace.desired_speed_mps, name="desired [m/s]",
              color=DESIRED_COLOR)
-    _scalars(rec, "/metrics/heading/actual_rad", t, trace.own_heading_rad, name="heading actual [rad]",
+    # compass angles as signed degrees in (-180, 180] so courses near north do not jump 0 <-> 360
+    def signed_deg(a: np.ndarray) -> np.ndarray:
+        return np.degrees((np.asarray(a, np.float64) + np.pi) % (2 * np.pi) - np.pi)
+
+    _scalars(rec, "/metrics/heading/actual_deg", t, signed_deg(trace.own_heading_rad), name="heading actual [deg]",
              color=OWN_COLOR)
-    _scalars(rec, "/metrics/heading/desired_rad", t, trace.desired_heading_rad, name="desired [rad]",
+    _scalars(rec, "/metrics/heading/desired_deg", t, signed_deg(trace.desired_heading_rad), name="desired [deg]",
              color=DESIRED_COLOR)
-    _scalars(rec, "/metrics/rudder/actual_rad", t, trace.rudder_rad, name="rudder actual [rad]", color=OWN_COLOR)
-    _scalars(rec, "/metrics/rudder/cmd_rad", t, trace.rudder_cmd_rad, name="rudder command [rad]",
+    _scalars(rec, "/metrics/rudder/actual_deg", t, np.degrees(trace.rudder_rad), name="rudder actual [deg]",
+             color=OWN_COLOR)
+    _scalars(rec, "/metrics/rudder/cmd_deg", t, np.degrees(trace.rudder_cmd_rad), name="rudder command [deg]",
              color=DESIRED_COLOR)
     _scalars(rec, "/metrics/shaft/actual_rpm", t, trace.shaft_rpm, name="shaft actual [rpm]", color=OWN_COLOR)
     _scalars(rec, "/metrics/shaft/cmd_rpm", t, trace.shaft_cmd_rpm, name="shaft command [rpm]",

@@ -40,7 +40,7 @@ class BaselineConfig:
     reroute_length_m: float = 20000.0
     reroute_replace_deg: float = 1.0  # a new reroute only if the course changes by more than this
     lost_track_hold_s: float = 60.0
-    goal_horizon_margin_s: float = 30.0  # threats are judged up to the time to the goal plus this  # keep CA on this long after an active track is lost
+    goal_horizon_margin_s: float = 0.0  # threats are judged up to the time to the goal plus this  # keep CA on this long after an active track is lost
 
 
 def _project(path: np.ndarray, point: tuple[float, float], ahead_m: float) -> tuple[np.ndarray, int]:

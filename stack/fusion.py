@@ -116,9 +116,9 @@ class TrackerConfig:
     use_amplitude: bool = True  # amplitude (SNR) likelihood ratio in the track score
     amplitude_prior_snr_db: float = 10.0  # assumed mean target SNR
     amplitude_llr_cap: float = 4.0
-    llr_drop_confirmed: float = 7.0  # delete a confirmed track when its score falls this far below its peak
+    llr_drop_confirmed: float = 15.0  # delete a confirmed track when its score falls this far below its peak (~8 misses)
     llr_cap: float = 40.0
-    max_misses_confirmed: int = 6  # consecutive missed scans before a confirmed track is dropped
+    max_misses_confirmed: int = 12  # consecutive missed scans (30 s: occlusion by another hull) before dropping
     max_pos_sigma_m: float = 400.0
     init_velocity_sigma_mps: float = 8.0  # prior on target speed when the radar gives none
     init_min_range_m: float = 150.0  # no initiation inside the sea-clutter ring

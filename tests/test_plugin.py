@@ -98,12 +98,16 @@ def test_other_yaml_is_never_collected_but_explicit_files_are(project):
 def test_run_passes_and_reports(project, tmp_path):
     report = tmp_path / "report.jsonl"
     junit = tmp_path / "junit.xml"
-    res = project.runpytest("-k", "alpha", f"--mass-report={report}", f"--junitxml={junit}",
-                            "--rrd-dir", str(tmp_path / "rrd"))
-    res.assert_outcomes(passed=1)
+    merged = tmp_path / "session.rrd"
+    res = project.runpytest(f"--mass-report={report}", f"--junitxml={junit}", "--rrd-dir", str(tmp_path / "rrd"),
+                            f"--mass-merge={merged}")
+    res.assert_outcomes(passed=2)
+    from pytest_mass.recorder import read_entity_rows
+
+    assert merged.exists() and "/world/own_ship" in read_entity_rows(merged)
     assert "pytest-mass: key PIs" in res.stdout.str()
     rows = [json.loads(line) for line in report.read_text().splitlines()]
-    assert len(rows) == 1 and rows[0]["id"] == "alpha[ideal-nominal]" and rows[0]["passed"] is True
+    assert [r["id"] for r in rows] == ["alpha[ideal-nominal]", "bravo[ideal-nominal]"] and rows[0]["passed"] is True
     assert {"mpd_m", "mpd_m.V1", "rmse_speed_mps", "grounded", "ca_chatter"} <= set(rows[0]["pis"])
     assert Path(rows[0]["rrd"]).exists() and rows[0]["rrd"].endswith("alpha-ideal-nominal.rrd")
     props = {p.get("name"): p.get("value") for p in ET.parse(junit).iter("property")}
