@@ -110,7 +110,8 @@ def test_run_passes_and_reports(project, tmp_path):
     assert [r["id"] for r in rows] == ["alpha[ideal-nominal]", "bravo[ideal-nominal]"] and rows[0]["passed"] is True
     assert {"mpd_m", "mpd_m.V1", "rmse_speed_mps", "grounded", "ca_chatter"} <= set(rows[0]["pis"])
     assert Path(rows[0]["rrd"]).exists() and rows[0]["rrd"].endswith("alpha-ideal-nominal.rrd")
-    props = {p.get("name"): p.get("value") for p in ET.parse(junit).iter("property")}
+    case = next(c for c in ET.parse(junit).iter("testcase") if c.get("name") == "alpha[ideal-nominal]")
+    props = {p.get("name"): p.get("value") for p in case.iter("property")}
     assert float(props["pi.mpd_m.V1"]) == pytest.approx(rows[0]["pis"]["mpd_m.V1"])
     assert props["pi.grounded"] == "False"
 
