@@ -32,7 +32,7 @@ SLOW_SPEED_MPS = 7.0
 MEETING_POINT_M = (0.0, 3500.0)
 MEETING_TIME_S = 350.0
 GOAL_M = (0.0, 8000.0)
-DURATION_S = 1200.0
+DURATION_S = 1800.0
 
 # case -> list of (dN NM, dE NM, course deg, slow)
 CASES: dict[int, list[tuple[float, float, float, bool]]] = {

@@ -86,6 +86,7 @@ class ScenarioContext:
     dt_s: float
     duration_s: float
     goal_m: np.ndarray
+    goal_radius_m: float  # the run ends when the own ship is this close to the goal
     cruise_speed_mps: float
     own_ship: ShipParticulars
     min_ukc_m: float

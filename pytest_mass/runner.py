@@ -65,7 +65,7 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
                                   max_shaft_rpm=p.max_shaft_rpm, max_speed_mps=p.max_speed_mps)
     stack.reset(ScenarioContext(
         name=scenario.name, dt_s=dt, duration_s=scenario.duration_s, goal_m=np.array(own.goal_m, float),
-        cruise_speed_mps=own.speed_mps, own_ship=particulars, min_ukc_m=own.min_ukc_m, occupancy=occupancy,
+        goal_radius_m=own.goal_radius_m, cruise_speed_mps=own.speed_mps, own_ship=particulars, min_ukc_m=own.min_ukc_m, occupancy=occupancy,
         radar_scan_period_s=radar_profile.scan_period_s, radar_max_range_m=radar_profile.max_range_m, seed=seed))
 
     # per-step buffers

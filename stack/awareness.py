@@ -129,6 +129,7 @@ class AwarenessConfig:
     k_off: int = 3  # scans the release condition must persist
     max_range_m: float = 12000.0  # tracks beyond this are ignored
     min_hits: int = 6  # a track must have this many hits before it can arm the trigger
+    keep_missing_scans: int = 40  # an active track's state survives its track's absence (revival)
 
 
 @dataclass(slots=True)
@@ -143,6 +144,7 @@ class TrackAssessment:
     active: bool
     on_count: int = 0
     off_count: int = 0
+    missing_scans: int = 0
 
 
 class Awareness:
@@ -154,6 +156,7 @@ class Awareness:
 
     @property
     def ca_active(self) -> bool:
+        """Any active assessment, including one whose track is briefly lost (it may be revived)."""
         return any(a.active for a in self.state.values())
 
     def active_tracks(self) -> list[TrackAssessment]:
@@ -210,5 +213,10 @@ class Awareness:
                     a.encounter = "none"
         for tid in list(self.state):
             if tid not in seen:
-                del self.state[tid]
-        return self.state
+                a = self.state[tid]
+                a.missing_scans += 1
+                if a.missing_scans > cfg.keep_missing_scans or not a.active:
+                    del self.state[tid]
+            else:
+                self.state[tid].missing_scans = 0
+        return {tid: a for tid, a in self.state.items() if tid in seen}

@@ -34,12 +34,13 @@ class BaselineConfig:
     autopilot: HeadingAutopilotConfig = field(default_factory=HeadingAutopilotConfig)
     speed: SpeedControllerConfig = field(default_factory=SpeedControllerConfig)
     lookahead_m: float = 700.0  # ILOS lookahead (4 ship lengths)
-    ilos_kappa: float = 0.05
+    ilos_kappa: float = 2.0
     acceptance_radius_m: float = 400.0
     rejoin_lookahead_m: float = 1500.0  # route course = pure pursuit this far along the global path
     reroute_length_m: float = 20000.0
     reroute_replace_deg: float = 1.0  # a new reroute only if the course changes by more than this
     lost_track_hold_s: float = 60.0
+    cdca_period_s: float = 0.0  # CDCA re-plans at most this often while a manoeuvre is under way (0: every scan)
     goal_horizon_margin_s: float = 0.0  # threats are judged up to the time to the goal plus this  # keep CA on this long after an active track is lost
 
 
@@ -109,6 +110,7 @@ class BaselineStack:
         self.t_s = 0.0
         self.ca_log: list[tuple[float, bool]] = []
         self._active_ids: set[int] = set()
+        self._last_cdca_s = -math.inf
         self._last_tcpa: dict[int, float] = {}
 
     def step(self, observation: Observation) -> Command:
@@ -182,7 +184,7 @@ class BaselineStack:
         self._active_ids = active_now
         self._last_tcpa = {tid: a.tcpa_s for tid, a in state.items()}
         was_active = self.ca_active
-        self.ca_active = bool(active_now) or obs.t_s < self.hold_until_s
+        self.ca_active = self.awareness.ca_active or obs.t_s < self.hold_until_s
         # reports
         ass = {tid: (a.tcpa_s, a.dcpa_m, a.dcpa_sigma_m, a.encounter) for tid, a in state.items()}
         self.tracks = self.tracker.reports(ass)
@@ -195,7 +197,9 @@ class BaselineStack:
                 sig = math.sqrt(max(float(trk.P[0, 0]), float(trk.P[1, 1])))
                 obstacles.append(Obstacle((float(trk.x[0]), float(trk.x[1])), (float(trk.x[2]), float(trk.x[3])),
                                           sig, a.encounter, a.active, a.tcpa_s))
-            if len(self.reroute) or self.cdca.needs_action(obstacles):
+            due = not len(self.reroute) or obs.t_s - self._last_cdca_s >= self.config.cdca_period_s - 1e-6
+            if due and (len(self.reroute) or self.cdca.needs_action(obstacles)):
+                self._last_cdca_s = obs.t_s
                 dec = self.cdca.decide(pos, chi_r, self.cruise_mps, obstacles, horizon, (ve, vn), self._route_point(pos))
                 self._set_reroute(pos, dec.course_rad, dec.speed_mps)
         elif was_active:

@@ -64,7 +64,7 @@ class CDCAConfig:
     w_resolve: float = 0.5
     w_course: float = 1.0
     w_speed: float = 6.0
-    w_hyst: float = 1.5
+    w_hyst: float = 4.0
     w_port: float = 3.0
     w_side: float = 2.0
     w_risk: float = 1.0

@@ -13,6 +13,7 @@ Navigation*, ch. 6-7; Blackman & Popoli 1999, *Design and Analysis of Modern Tra
   therefore correlated with them);
 * global-nearest-neighbour association (``scipy.optimize.linear_sum_assignment``) on the
   Mahalanobis distance with chi-square gating (2 degrees of freedom);
+* revival of a recently lost confirmed track under its old id (crossing ships occlude each other);
 * confirmation by M-of-N hits *and* a sequential log-likelihood-ratio track score (SPRT) against
   a range-dependent clutter map; deletion by score drop, after consecutive misses, or when the
   position covariance grows too large; no initiation inside the sea-clutter ring of the own ship.
@@ -127,6 +128,7 @@ class TrackerConfig:
     gnss_sigma_m: float = 2.0  # own-ship accuracy assumed (not in the interface)
     heading_sigma_rad: float = math.radians(0.15)  # of the filtered gyro heading
     merge_distance_m: float = 60.0
+    revive_window_s: float = 90.0  # a lost confirmed track may be revived under its id this long
     clutter_bins_m: tuple[float, ...] = (0.0, 500.0, 1000.0, 1500.0, 2500.0, 4000.0, 6000.0, 9000.0, 15000.0, 50000.0)
     clutter_forget: float = 0.05  # exponential forgetting of the clutter map per scan
     clutter_density_floor_per_m2: float = 1e-9
@@ -143,6 +145,7 @@ class Track:
     hits: int = 2
     misses: int = 0
     confirmed: bool = False
+    t_lost_s: float = math.inf
     history: list[bool] = field(default_factory=lambda: [True, True])
 
     @property
@@ -224,6 +227,8 @@ class Tracker:
         self._pending: tuple[np.ndarray, ...] | None = None
         self._pending_t = 0.0
         self._threshold_db: float | None = None
+        self._lost: list[Track] = []
+        self._lost_t: float | None = None
 
     # ---------------------------------------------------------------- helpers
     def clutter_density(self, range_m: np.ndarray) -> np.ndarray:
@@ -339,11 +344,37 @@ class Tracker:
                 elif trk.llr < trk.llr_peak - cfg.llr_drop_tentative or trk.misses > cfg.max_misses_tentative:
                     continue
             elif trk.misses >= cfg.max_misses_confirmed or trk.llr < trk.llr_peak - cfg.llr_drop_confirmed:
+                trk.t_lost_s = t
+                self._lost.append(trk)
                 continue
             if math.sqrt(max(trk.kf.P[0, 0], trk.kf.P[1, 1])) > cfg.max_pos_sigma_m:
                 continue
             survivors.append(trk)
         self.tracks = self._merge(survivors)
+        # revival: a lost confirmed track (occlusion, a crossing that broke the association) that
+        # gates with an unassigned detection comes back under its old id
+        self._lost = [trk for trk in self._lost if t - trk.t_lost_s <= cfg.revive_window_s]
+        if self._lost and n_det:
+            if self._lost_t is not None and t > self._lost_t:
+                F, Q = cv_matrices(t - self._lost_t, cfg.accel_sigma_mps2)
+                for trk in self._lost:
+                    if trk.t_lost_s < t:
+                        trk.kf.predict(F=F, Q=Q)
+            for trk in list(self._lost):
+                cand = np.flatnonzero(~assigned & (amp >= 0.0))
+                if not len(cand):
+                    break
+                S = trk.kf.P[None, :2, :2] + R[cand]
+                d2, det = _mahalanobis2(z[cand] - trk.kf.x[None, :2], S)
+                k = int(np.argmin(d2))
+                if d2[k] <= cfg.gate_chi2:
+                    j = int(cand[k])
+                    self._update_track(trk, z[j], R[j], vel[j], bool(v_ok[j]), float(sig_v[j]))
+                    trk.misses, trk.llr, trk.t_s = 0, trk.llr_peak, t
+                    assigned[j] = True
+                    self._lost.remove(trk)
+                    self.tracks.append(trk)
+        self._lost_t = t
         # two-point initiation
         free = np.flatnonzero(~assigned & (rng_m >= cfg.init_min_range_m))
         used = np.zeros(len(free), bool)

@@ -9,7 +9,8 @@ Fossen 2021, *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2nd ed
 
 written here in east/north with compass angles. The waypoint is switched when the along-track
 distance to it falls below the acceptance radius. The integral state is reset on switching and
-clamped. Everything is plain float math: this runs every step.
+clamped (``kappa * y_int`` of 300 m covers a 20 deg crab angle at the 700 m lookahead). Everything
+is plain float math: this runs every step.
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ TWO_PI = 2.0 * math.pi
 class ILOSGuidance:
     """ILOS following of a polyline ``[(east, north), ...]``; call :meth:`update` every step."""
 
-    def __init__(self, lookahead_m: float = 700.0, kappa: float = 0.05, acceptance_radius_m: float = 400.0,
-                 y_int_limit_m: float = 2000.0) -> None:
+    def __init__(self, lookahead_m: float = 700.0, kappa: float = 2.0, acceptance_radius_m: float = 400.0,
+                 y_int_limit_m: float = 150.0) -> None:
         self.lookahead_m = lookahead_m
         self.kappa = kappa
         self.acceptance_radius_m = acceptance_radius_m

@@ -1,4 +1,4 @@
-"""Standalone closed-loop rig for the baseline stack (no runner needed).
+"""Standalone closed-loop rig for the baseline stack (independent of the harness runner), and its tests.
 
 Own ship: the S175 from ``pytest_mass.vessels`` when it exists, else a first-order Nomoto model
 with rudder rate/limit and first-order surge. Targets: straight lines. Radar: range/bearing with
@@ -22,9 +22,9 @@ from pytest_mass.interfaces import (
     ShipParticulars,
 )
 
-try:  # the real S175 once it lands
-    from pytest_mass.vessels import S175 as _S175  # type: ignore[attr-defined]
-except Exception:  # pragma: no cover - depends on the parallel work
+try:  # the real S175 (the Nomoto stand-in was used before it landed)
+    from pytest_mass.vessels import S175 as _S175
+except ImportError:  # pragma: no cover
     _S175 = None
 
 NM_M = 3500.0 / 6.0
@@ -120,8 +120,8 @@ def run_rig(targets, stack, weather: str | Weather = "moderate", duration_s: flo
     wx = WEATHER[weather] if isinstance(weather, str) else weather
     rng = np.random.default_rng(seed)
     ship = make_ship(own_start[0], own_start[1], own_start[2], dt_s)
-    ctx = ScenarioContext("rig", dt_s, duration_s, np.array(goal, float), own_start[2], PARTICULARS, 2.0, occupancy,
-                          scan_period_s, max_range_m, seed)
+    ctx = ScenarioContext("rig", dt_s, duration_s, np.array(goal, float), goal_radius_m, own_start[2], PARTICULARS,
+                          2.0, occupancy, scan_period_s, max_range_m, seed)
     stack.reset(ctx)
     tp = np.array([t[0] for t in targets], float).reshape(-1, 2)
     tv = np.array([(t[2] * math.sin(t[1]), t[2] * math.cos(t[1])) for t in targets], float).reshape(-1, 2)
@@ -196,3 +196,37 @@ def run_rig(targets, stack, weather: str | Weather = "moderate", duration_s: flo
     wall = time.perf_counter() - t0
     return RigResult([float(x) for x in mpd], reached, t_goal, transitions, episodes, stack_wall,
                      wall - stack_wall, k + 1, np.array(path))
+
+
+# ------------------------------------------------------------------------------------------ tests
+def test_baseline_implements_the_stack_protocol():
+    from pytest_mass.interfaces import Stack
+    from stack import BaselineStack
+
+    assert isinstance(BaselineStack(), Stack)
+
+
+def _run_case(case: int, weather: str, seed: int) -> RigResult:
+    from stack import BaselineStack
+
+    return run_rig(imazu_targets(case), BaselineStack(), weather, seed=seed)
+
+
+def test_closed_loop_head_on_severe_keeps_distance_without_chatter():
+    r = _run_case(1, "severe", 1)
+    assert r.mpd_m[0] > 800.0  # the VO radius is 800 m; measured ~1050 m
+    assert r.goal_reached
+    assert r.ca_transitions == 2  # one activation, one release
+
+
+def test_closed_loop_crossing_give_way_moderate():
+    r = _run_case(2, "moderate", 2)
+    assert r.mpd_m[0] > 800.0
+    assert r.goal_reached
+    assert r.ca_transitions == 2
+
+
+def test_stack_step_is_cheap():
+    """Mean stack cost per 0.1 s step, scans included (measured about 25 us)."""
+    r = _run_case(1, "ideal", 3)
+    assert r.stack_wall_s / r.steps < 150e-6

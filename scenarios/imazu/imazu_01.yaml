@@ -5,7 +5,7 @@
 name: imazu_01
 description: 'IMAZU case 1: V1: head-on (Rule 14)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 1
 weather: ideal

@@ -5,7 +5,7 @@
 name: imazu_03
 description: 'IMAZU case 3: V1: own ship overtaking (Rule 13), slow'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 3
 weather: ideal

@@ -5,7 +5,7 @@
 name: imazu_04
 description: 'IMAZU case 4: V1: crossing from port, own ship stands on (Rule 17)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 4
 weather: ideal

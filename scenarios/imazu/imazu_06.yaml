@@ -6,7 +6,7 @@ name: imazu_06
 description: 'IMAZU case 6: V1: crossing from starboard, own ship gives way (Rule
   15); V2: crossing from starboard, own ship gives way (Rule 15)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 6
 weather: ideal

@@ -7,7 +7,7 @@ name: imazu_08
 description: 'IMAZU case 8: V1: head-on (Rule 14); V2: crossing from port, own ship
   stands on (Rule 17)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 8
 weather: ideal

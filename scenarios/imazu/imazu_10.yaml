@@ -6,7 +6,7 @@ name: imazu_10
 description: 'IMAZU case 10: V1: crossing from starboard, own ship gives way (Rule
   15); V2: crossing from port, own ship stands on (Rule 17)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 10
 weather: ideal

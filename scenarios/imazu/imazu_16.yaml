@@ -7,7 +7,7 @@ description: 'IMAZU case 16: V1: crossing from port, own ship stands on (Rule 17
   slow; V2: crossing from port, own ship stands on (Rule 17); V3: crossing from starboard,
   own ship gives way (Rule 15)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 16
 weather: ideal

@@ -7,7 +7,7 @@ description: 'IMAZU case 19: V1: crossing from port, own ship stands on (Rule 17
   V2: crossing from starboard, own ship gives way (Rule 15); V3: crossing from starboard,
   own ship gives way (Rule 15)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 19
 weather: ideal

@@ -7,7 +7,7 @@ description: 'IMAZU case 20: V1: own ship overtaking (Rule 13), slow; V2: crossi
   from starboard, own ship gives way (Rule 15); V3: crossing from starboard, own ship
   gives way (Rule 15)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 20
 weather: ideal

@@ -8,7 +8,7 @@ description: 'IMAZU case 22: V1: own ship overtaking (Rule 13), slow; V2: crossi
   from port, own ship stands on (Rule 17); V3: crossing from port, own ship stands
   on (Rule 17)'
 port: open_sea
-duration_s: 1200.0
+duration_s: 1800.0
 dt_s: 0.1
 seed: 22
 weather: ideal
