@@ -456,15 +456,18 @@ def write_outputs(result: CampaignResult, out: Path, plot: bool = True) -> dict[
     return paths
 
 
-def _group_label(row: dict[str, Any], kind: str, many: bool) -> str:
-    name = row.get(kind) or "error"
-    if not many:
-        return str(name)
+def _group_label(row: dict[str, Any], kind: str, shipped: set[str]) -> str:
+    """Shipped profiles by name; generated radars by their base profile, weathers by max severity."""
+    name = row.get(kind)
+    if not name:
+        return "error"
     if kind == "radar":
-        return str(name).split("~")[0]  # generated radars: their base profile
+        return str(name).split("~")[0]
+    if name in shipped:
+        return str(name)
     sev = max(row.get(f"weather_{k}_severity") or 0.0 for k in ("rain", "fog", "sea"))
     lo = min(int(sev // 2) * 2, 8)
-    return f"max sev {lo}-{lo + 2}"
+    return f"generated, max severity {lo}-{lo + 2}"
 
 
 def summary_plot(rows: list[dict[str, Any]], path: Path, title: str = "campaign") -> Path:
@@ -492,11 +495,13 @@ def summary_plot(rows: list[dict[str, Any]], path: Path, title: str = "campaign"
         ax.set_xlabel(f"{key[3:]} [{unit}]")
         ax.set_ylabel("runs")
 
+    from .weather import available_profiles
+
+    shipped = set(available_profiles())
     for ax, kind in ((axes[1, 0], "weather"), (axes[1, 1], "radar")):
-        many = len({r.get(kind) for r in rows}) > 12
         groups: dict[str, list[bool]] = {}
         for r in rows:
-            groups.setdefault(_group_label(r, kind, many), []).append(not r["passed"])
+            groups.setdefault(_group_label(r, kind, shipped), []).append(not r["passed"])
         labels = sorted(groups)
         rate = [100.0 * sum(groups[g]) / len(groups[g]) for g in labels]
         bars = ax.bar(range(len(labels)), rate, color="#d5533a")
@@ -506,7 +511,7 @@ def summary_plot(rows: list[dict[str, Any]], path: Path, title: str = "campaign"
         ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=8)
         ax.set_ylim(0, 105)
         ax.set_ylabel("failed runs [%]")
-        ax.set_title(f"failure rate per {kind}" + (" (grouped)" if many else ""))
+        ax.set_title(f"failure rate per {kind}")
     n_fail = sum(1 for r in rows if not r["passed"])
     fig.suptitle(f"{title}: {len(rows)} runs, {n_fail} failed")
     fig.tight_layout()
