@@ -224,6 +224,7 @@ def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo):
     report = yield
     if isinstance(item, ScenarioItem) and report.when == "call" and item.result is not None:
         report.mass_summary = item.result.summary()
+        item.result = None  # the report is built: free the time series (a worker runs many items)
     return report
 
 

@@ -402,6 +402,10 @@ def _log_run(rec: rr.RecordingStream, *, item_id: str, trace: Trace, pi_rows: li
         _log_geo(rec, trace, t, origin_lat_lon)
 
 
+TENTATIVE_TRACKS = "/stack/tracks/tentative"
+TENTATIVE_COLOR = (200, 200, 200, 90)
+
+
 def _send(rec: rr.RecordingStream, entity: str, times_s: np.ndarray, columns: Iterable[Any]) -> None:
     """One ``send_columns`` call: one chunk, ``len(times_s)`` rows."""
     if len(times_s) == 0:
@@ -551,13 +555,16 @@ def _log_stack(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
     trk_pos = np.asarray(trace.trk_position_m, np.float64).reshape(-1, 2)
     trk_cov = np.asarray(trace.trk_covariance, np.float64).reshape(-1, 4, 4)
     confirmed = np.asarray(trace.trk_confirmed, bool)
-    for j, tid in enumerate(np.unique(trk_id)):
+    # tracks that were ever confirmed get an entity each (estimate + covariance ellipse); tentative-only
+    # tracks (mostly sea clutter) share one point-cloud entity, so clutter cannot explode the entity count
+    ever_confirmed = np.unique(trk_id[confirmed])
+    for j, tid in enumerate(ever_confirmed):
         sel = np.flatnonzero(trk_id == tid)
         sel = sel[np.argsort(trk_t[sel], kind="stable")]
         ent = f"/stack/tracks/{int(tid)}"
         color = np.array(TRACK_COLORS[j % len(TRACK_COLORS)], np.uint8)
         colors = np.repeat(color[None, :], len(sel), axis=0)
-        colors[~confirmed[sel], 3] = 110  # tentative tracks are faint
+        colors[~confirmed[sel], 3] = 110  # tentative samples are faint
         ell = covariance_ellipses(trk_pos[sel], trk_cov[sel, :2, :2])
         _send(rec, ent, trk_t[sel], [
             *rr.Points2D.columns(positions=trk_pos[sel], colors=colors),
@@ -566,6 +573,9 @@ def _log_stack(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
         rec.log(ent, rr.Points2D.from_fields(radii=[-3.0], labels=[f"track {int(tid)}"], show_labels=False),
                 static=True)
         rec.log(ent, rr.LineStrips2D.from_fields(radii=[-1.0]), static=True)
+    tentative = ~np.isin(trk_id, ever_confirmed)
+    _grouped_points(rec, TENTATIVE_TRACKS, trk_t[tentative], trk_pos[tentative])
+    rec.log(TENTATIVE_TRACKS, rr.Points2D.from_fields(colors=[TENTATIVE_COLOR], radii=[-2.0]), static=True)
     _log_plan(rec, "/stack/plan/global", trace.global_paths, GLOBAL_PLAN_COLOR)
     _log_plan(rec, "/stack/plan/reroute", trace.reroutes, REROUTE_COLOR)
     # CA trigger: a state timeline, one row per change (plus the initial state)

@@ -307,3 +307,23 @@ def test_native_viewer_screenshot_not_blank(tmp_path: Path) -> None:
     pixels = np.asarray(image.open(png).convert("L"), dtype=np.float64)
     assert pixels.shape[0] >= 720 and pixels.shape[1] >= 1280
     assert pixels.std() > 10.0, f"screenshot looks blank (std {pixels.std():.1f})"
+
+
+def test_never_confirmed_tracks_share_one_entity(tmp_path: Path) -> None:
+    """Clutter makes hundreds of short tentative tracks; they must not become one entity each."""
+    import dataclasses
+
+    base = make_trace()
+    m = 40
+    t = np.repeat(np.arange(m // 4) * 2.5, 4)
+    extra = dict(trk_t_s=t, trk_id=np.arange(1000, 1000 + m), trk_position_m=np.zeros((m, 2)),
+                 trk_velocity_mps=np.zeros((m, 2)), trk_covariance=np.tile(np.eye(4), (m, 1, 1)),
+                 trk_confirmed=np.zeros(m, bool), trk_tcpa_s=np.zeros(m), trk_dcpa_m=np.zeros(m),
+                 trk_encounter=np.array(["none"] * m))
+    merged = {k: np.concatenate([getattr(base, k), v]) for k, v in extra.items()}
+    tr = dataclasses.replace(base, **merged)
+    rows = read_entity_rows(write(tmp_path / "x.rrd", "x", tr))
+    assert rows["/stack/tracks/tentative"] == m // 4  # one row per scan time
+    assert not any(e.startswith("/stack/tracks/10") for e in rows)
+    confirmed_ids = np.unique(base.trk_id[base.trk_confirmed])
+    assert all(f"/stack/tracks/{i}" in rows for i in confirmed_ids)
