@@ -209,8 +209,9 @@ def _expect(v: _Validator, data: Any, target_ids: list[str]) -> tuple[Threshold,
         if per_target:
             for tid, sub in value.items():
                 if tid not in target_ids:
-                    v.fail(f"{path}.{tid}", f"unknown target '{tid}'{suggest(str(tid), target_ids)}; "
-                           f"targets: {', '.join(target_ids) or '(none)'}")
+                    v.fail(f"{path}.{tid}", f"unknown target '{tid}'{suggest(str(tid), [*target_ids, 'min', 'max'])}; "
+                           f"targets: {', '.join(target_ids) or '(none)'}; or one threshold for all targets: "
+                           "{min: x}, {max: x}, {min: x, max: y}")
                 out.append(_threshold(v, sub, f"{path}.{tid}", f"{name}.{tid}", d.kind))
         else:
             out.append(_threshold(v, value, path, name, d.kind))

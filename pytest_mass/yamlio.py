@@ -70,8 +70,9 @@ def _convert(node: yaml.Node, path: str, lines: dict[str, int], loader: yaml.Saf
 def load_yaml_text(text: str, file: str | Path | None = None,
                    error: type[MassError] = MassError) -> tuple[Any, LineMap]:
     """Parse one YAML document safely; raise ``error`` naming file and line on any YAML problem."""
-    loader = yaml.SafeLoader(text)
+    loader = None
     try:
+        loader = yaml.SafeLoader(text)  # the reader rejects non-printable characters already here
         node = loader.get_single_node()
         if node is None:
             return None, LineMap()
@@ -90,7 +91,8 @@ def load_yaml_text(text: str, file: str | Path | None = None,
     except RecursionError:
         raise error("YAML document nested too deeply", file=file) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def load_yaml_file(path: str | Path, error: type[MassError] = MassError) -> tuple[Any, LineMap]:

@@ -66,12 +66,14 @@ CASES = [
     ("unknown-pi", _replace("  grounded: false", "  grounding: false"), 16, "expect.grounding",
      ["unknown field", "did you mean 'grounded'"]),
     ("bad-threshold-form", _replace("mpd_m: {min: 500}", "mpd_m: {minimum: 500}"), 15, "expect.mpd_m.minimum",
-     ["unknown field"]),
+     ["unknown target 'minimum'", "did you mean 'min'", "{min: x}"]),
+    ("bad-threshold-key", _replace("grounded: false", "rmse_speed_mps: {maximum: 1}"), 16,
+     "expect.rmse_speed_mps.maximum", ["unknown field 'maximum'", "did you mean 'max'"]),
     ("bool-threshold-type", _replace("grounded: false", "grounded: {max: 1}"), 16, "expect.grounded",
      ["true or false"]),
     ("unknown-target-in-expect", _replace("mpd_m: {min: 500}", "mpd_m: {V9: {min: 500}}"), 15, "expect.mpd_m.V9",
      ["unknown target 'V9'"]),
-    ("point-shape", _replace("  position_m: [0.0, 0.0]", "  position_m: [0.0]"), 4, "own_ship.position_m",
+    ("point-shape", _replace("  position_m: [0.0, 0.0]", "  position_m: [0.0]"), 5, "own_ship.position_m",
      ["[east_m, north_m]"]),
     ("unknown-model", _replace("own_ship:\n", "own_ship:\n  model: s176\n"), 5, "own_ship.model",
      ["unknown value 's176'", "s175"]),
@@ -142,3 +144,34 @@ def test_mapping_input_and_error_without_file():
     bad = yaml.safe_load(_replace("duration_s: 600", "duration_s: 0"))
     with pytest.raises(ScenarioError, match="<mapping>.*duration_s"):
         load_scenario(bad)
+
+
+PORT_CASE = """\
+name: port_case
+duration_s: 600
+port: {port}
+origin: {{lat: {lat}, lon: {lon}}}
+own_ship:
+  position_m: [{e}, {n}]
+  heading_deg: 0.0
+  speed_mps: 5.0
+  goal_m: [{ge}, {gn}]
+"""
+
+
+@pytest.mark.parametrize(("port", "lat", "lon", "pos", "words"), [
+    # 60 km east of the Los Angeles origin: outside the port's bounds
+    ("los_angeles", 33.62, -118.20, (60000.0, 0.0), ["outside port 'los_angeles'", "bounds lat"]),
+    # 17 km north of the origin: the Long Beach shore, on land
+    ("los_angeles", 33.62, -118.20, (0.0, 17000.0), ["on land"]),
+    # Galveston Bay 400 m beside the Houston Ship Channel: 2.6-3.8 m deep, less than the 8.5 m draft
+    ("houston", 29.4225, -94.824167, (360.0, 170.0), ["shallower than the draft"]),
+], ids=["outside-bounds", "on-land", "too-shallow"])
+def test_ship_positions_must_be_navigable(tmp_path, port, lat, lon, pos, words):
+    text = PORT_CASE.format(port=port, lat=lat, lon=lon, e=pos[0], n=pos[1], ge=pos[0], gn=pos[1] + 10)
+    path = _write(tmp_path, text)
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path)
+    assert exc.value.field == "own_ship.position_m" and exc.value.line == 6
+    for w in words:
+        assert w in str(exc.value), str(exc.value)
