@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 
 from pytest_mass.trace import Trace
@@ -38,3 +40,11 @@ def straight_trace(*, dt_s: float = 1.0, n: int = 101, own_speed_mps: float = 10
         trk_velocity_mps=np.zeros((0, 2)), trk_covariance=np.zeros((0, 4, 4)), trk_confirmed=np.zeros(0, bool),
         trk_tcpa_s=np.zeros(0), trk_dcpa_m=np.zeros(0), trk_encounter=np.zeros(0, str),
     )
+
+
+def env_weather(**kw: float) -> types.SimpleNamespace:
+    """The weather attributes the environment reads (calm by default), as a plain namespace."""
+    base = dict(hs_m=0.0, tp_s=8.0, wind_speed_mps=0.0, wind_from_deg=0.0, current_speed_mps=0.0,
+                current_to_deg=0.0)
+    base.update(kw)
+    return types.SimpleNamespace(**base)

@@ -17,10 +17,10 @@ Sources of the reference relations:
 from __future__ import annotations
 
 import math
-import types
 
 import numpy as np
 import pytest
+from _factories import env_weather
 from scipy.integrate import quad
 
 from pytest_mass import environment as E
@@ -36,11 +36,7 @@ from pytest_mass.vessels import GM_M, NABLA_M3, S175, s175_hull_array
 G = 9.81
 
 
-def _weather(**kw: float) -> types.SimpleNamespace:
-    base = dict(hs_m=0.0, tp_s=8.0, wind_speed_mps=0.0, wind_from_deg=0.0, current_speed_mps=0.0,
-                current_to_deg=0.0)
-    base.update(kw)
-    return types.SimpleNamespace(**base)
+_weather = env_weather
 
 
 # --- dispersion -------------------------------------------------------------------------------

@@ -17,10 +17,10 @@ Reference figures and where they come from:
 from __future__ import annotations
 
 import math
-import types
 
 import numpy as np
 import pytest
+from _factories import env_weather
 
 from pytest_mass.environment import Environment
 from pytest_mass.errors import SimulationError
@@ -39,11 +39,7 @@ from pytest_mass.vessels import (
 L = 175.0
 
 
-def _weather(**kw: float) -> types.SimpleNamespace:
-    base = dict(hs_m=0.0, tp_s=8.0, wind_speed_mps=0.0, wind_from_deg=0.0, current_speed_mps=0.0,
-                current_to_deg=0.0)
-    base.update(kw)
-    return types.SimpleNamespace(**base)
+_weather = env_weather
 
 
 # --- particulars and steady speed -------------------------------------------------------------
