@@ -20,6 +20,7 @@ from typing import Any
 from .errors import MassError
 from .interfaces import Stack
 from .pis import compute_pis
+from .plain import plain
 from .radar import RadarProfile
 from .scenario import Scenario, load_scenario
 from .thresholds import Verdict, evaluate, format_table
@@ -90,16 +91,9 @@ class RunResult:
 
     def summary(self) -> dict[str, Any]:
         """One JSON-friendly record (the ``--mass-report`` line)."""
-        def plain(v: Any) -> Any:
-            if isinstance(v, float) and v != v:
-                return "nan"
-            if isinstance(v, float) and v in (float("inf"), float("-inf")):
-                return "inf" if v > 0 else "-inf"
-            return v
-
         return {"id": self.item_id, "scenario": self.scenario.name, "weather": self.weather.name,
                 "radar": self.radar.name, "seed": self.seed, "passed": self.passed,
-                "violations": self.violations, "pis": {k: plain(v) for k, v in self.pis.items()},
+                "violations": self.violations, "pis": plain(self.pis, json_safe=True),
                 "wall_time_s": round(self.wall_time_s, 4), "rrd": str(self.rrd_path) if self.rrd_path else None}
 
 

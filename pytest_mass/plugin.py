@@ -19,6 +19,7 @@ import pytest
 
 from . import _paths
 from .errors import MassError
+from .plain import plain
 
 RRD_DEFAULT = "mass-rrd"
 _NAMES = pytest.StashKey[dict]()
@@ -189,7 +190,7 @@ class ScenarioItem(pytest.Item):
                           stack=cfg.getoption("mass_stack"), item_id=self.name,
                           base_seed=cfg.getoption("mass_seed"))
         for key, value in self.result.pis.items():
-            self.user_properties.append((f"pi.{key}", _plain(value)))
+            self.user_properties.append((f"pi.{key}", plain(value)))
         self.user_properties.append(("mass.seed", str(self.result.seed)))
         if self.result.rrd_path:
             self.user_properties.append(("mass.rrd", str(self.result.rrd_path)))
@@ -210,13 +211,6 @@ class ScenarioItem(pytest.Item):
 
     def reportinfo(self):
         return self.path, 0, f"scenario {self.name}"
-
-
-def _plain(value: Any) -> float | int | bool | str:
-    """Plain Python scalars only (numpy scalars break pytest-xdist's serialisation)."""
-    if isinstance(value, bool | int | str):
-        return value
-    return float(value)
 
 
 @pytest.hookimpl(wrapper=True)

@@ -8,23 +8,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from .plain import plain
 from .ports import load_port
 from .recorder import write_recording
 
 if TYPE_CHECKING:
     from .api import RunResult
-
-
-def _plain(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {str(k): _plain(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_plain(v) for v in obj]
-    if isinstance(obj, bool | int | float | str) or obj is None:
-        return obj
-    return str(obj)
 
 
 def record_result(result: RunResult, path: Path) -> Path:
@@ -43,9 +34,9 @@ def record_result(result: RunResult, path: Path) -> Path:
     properties = {
         "scenario": {"name": sc.name, "description": sc.description, "file": str(sc.source or ""),
                      "seed": result.seed, "item_id": result.item_id,
-                     "yaml": json.dumps(_plain(dict(sc.raw)), sort_keys=True)},
-        "weather": _plain(result.weather.as_dict()),
-        "radar": _plain(result.radar.as_dict()),
+                     "yaml": json.dumps(plain(dict(sc.raw)), sort_keys=True)},
+        "weather": plain(result.weather.as_dict()),
+        "radar": plain(result.radar.as_dict()),
     }
     return write_recording(path, item_id=result.item_id, trace=result.trace, pi_rows=rows, pis=result.pis,
                            properties=properties, severity=result.weather.severity,
