@@ -19,16 +19,12 @@ import numpy as np
 from .environment import Environment
 from .interfaces import Observation, ScenarioContext, ShipParticulars, Stack
 from .ports import load_port
-from .radar import Radar, RadarProfile
+from .radar import Radar, RadarProfile, RadarScan
 from .scenario import Scenario
 from .sensors import OwnSensorConfig, OwnShipSensors
 from .trace import Trace
 from .vessels import S175, S175_PARTICULARS, ScriptedTarget
 from .weather import Weather
-
-
-def _f(shape: tuple[int, ...] | int) -> np.ndarray:
-    return np.zeros(shape, dtype=np.float64)
 
 
 def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, seed: int, stack: Stack) -> Trace:
@@ -47,43 +43,40 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
     radar = Radar(radar_profile, weather, np.random.default_rng(radar_ss), line_of_sight=chart.line_of_sight)
     sensors = OwnShipSensors(OwnSensorConfig.from_mapping(dict(own.sensors)), np.random.default_rng(sens_ss))
 
-    # scripted targets, whole run at once
-    t_grid = np.arange(n_max) * dt
-    k = len(scenario.targets)
-    tgt_pos, tgt_hdg, tgt_spd = _f((k, n_max, 2)), _f((k, n_max)), _f((k, n_max))
-    for j, ts in enumerate(scenario.targets):
-        tgt = ScriptedTarget(ts.id, ts.position_m, math.radians(ts.heading_deg), ts.speed_mps,
-                             waypoints_m=list(ts.waypoints_m) or None)
-        tgt_pos[j], tgt_hdg[j], tgt_spd[j] = tgt.trajectory(t_grid)
-    tgt_vel = np.stack([tgt_spd * np.sin(tgt_hdg), tgt_spd * np.cos(tgt_hdg)], axis=-1)
-    tgt_len = np.full(k, 175.0)
-    tgt_beam = np.full(k, 25.4)
-
     p = S175_PARTICULARS
     particulars = ShipParticulars(length_m=p.length_m, beam_m=p.beam_m, draft_m=draft,
                                   max_rudder_rad=p.max_rudder_rad, max_rudder_rate_rps=p.max_rudder_rate_rps,
                                   max_shaft_rpm=p.max_shaft_rpm, max_speed_mps=p.max_speed_mps)
+    k = len(scenario.targets)
+    tr = Trace.preallocate(np.arange(n_max) * dt, [t.id for t in scenario.targets],
+                           target_length_m=np.full(k, p.length_m), target_beam_m=np.full(k, p.beam_m),
+                           own_length_m=float(p.length_m), own_beam_m=float(p.beam_m), own_draft_m=float(draft))
+
+    # scripted targets, whole run at once
+    for j, ts in enumerate(scenario.targets):
+        tgt = ScriptedTarget(ts.id, ts.position_m, math.radians(ts.heading_deg), ts.speed_mps,
+                             waypoints_m=list(ts.waypoints_m) or None)
+        tr.target_position_m[j], tr.target_heading_rad[j], tr.target_speed_mps[j] = tgt.trajectory(tr.t_s)
+    tgt_pos, tgt_hdg, tgt_spd = tr.target_position_m, tr.target_heading_rad, tr.target_speed_mps
+    tgt_vel = np.stack([tgt_spd * np.sin(tgt_hdg), tgt_spd * np.cos(tgt_hdg)], axis=-1)
+    tgt_len, tgt_beam = tr.target_length_m, tr.target_beam_m
+
     stack.reset(ScenarioContext(
         name=scenario.name, dt_s=dt, duration_s=scenario.duration_s, goal_m=np.array(own.goal_m, float),
-        goal_radius_m=own.goal_radius_m, cruise_speed_mps=own.speed_mps, own_ship=particulars, min_ukc_m=own.min_ukc_m, occupancy=occupancy,
-        radar_scan_period_s=radar_profile.scan_period_s, radar_max_range_m=radar_profile.max_range_m, seed=seed))
+        goal_radius_m=own.goal_radius_m, cruise_speed_mps=own.speed_mps, own_ship=particulars,
+        min_ukc_m=own.min_ukc_m, occupancy=occupancy, radar_scan_period_s=radar_profile.scan_period_s,
+        radar_max_range_m=radar_profile.max_range_m, seed=seed))
 
-    # per-step buffers
-    own_pos, gnss_pos, stack_pos = _f((n_max, 2)), _f((n_max, 2)), _f((n_max, 2))
-    cols = {name: _f(n_max) for name in ("hdg", "sog", "u", "r", "roll", "rud", "rpm", "rud_cmd", "rpm_cmd",
-                                         "depth", "des_hdg", "des_spd")}
-    ca = np.zeros(n_max, bool)
-    det_chunks: list[tuple[float, object]] = []
-    scan_times: list[float] = []
+    # local aliases of the per-step buffers (filled in place; the hot loop avoids attribute lookups)
+    own_pos, gnss_pos, stack_pos = tr.own_position_m, tr.gnss_position_m, tr.stack_position_m
+    hdg, sog, u, r, roll = tr.own_heading_rad, tr.own_sog_mps, tr.own_u_mps, tr.own_yaw_rate_rps, tr.own_roll_rad
+    rud, rpm, rud_cmd, rpm_cmd = tr.rudder_rad, tr.shaft_rpm, tr.rudder_cmd_rad, tr.shaft_cmd_rpm
+    depth, des_hdg, des_spd, ca = tr.depth_m, tr.desired_heading_rad, tr.desired_speed_mps, tr.ca_active
+    scans: list[RadarScan] = []
     trk_rows: list[tuple] = []
-    global_paths: list[tuple[float, np.ndarray]] = []
-    reroutes: list[tuple[float, np.ndarray]] = []
     last_global = last_reroute = None
     goal = own.goal_m
     goal_r2 = own.goal_radius_m**2
-    hdg, sog, u, r, roll = cols["hdg"], cols["sog"], cols["u"], cols["r"], cols["roll"]
-    rud, rpm, rud_cmd, rpm_cmd, depth = cols["rud"], cols["rpm"], cols["rud_cmd"], cols["rpm_cmd"], cols["depth"]
-    des_hdg, des_spd = cols["des_hdg"], cols["des_spd"]
 
     n = n_max
     for i in range(n_max):
@@ -106,8 +99,7 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
             scan = radar.scan(t, pos, h, np.array([s * math.sin(ship.cog_rad), s * math.cos(ship.cog_rad)]),
                               tgt_pos[:, i], tgt_hdg[:, i], tgt_vel[:, i], tgt_len, tgt_beam)
             detections = scan.detections
-            det_chunks.append((t, scan))
-            scan_times.append(t)
+            scans.append(scan)
         cmd = stack.step(Observation(t, reading, detections))
         tel = stack.telemetry()
         rud_cmd[i] = cmd.rudder_rad
@@ -117,62 +109,52 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
         ca[i] = tel.ca_active
         stack_pos[i] = tel.own_position_m
         if tel.tracks_updated:
-            for tr in tel.tracks:
-                trk_rows.append((t, tr.track_id, tr.position_m, tr.velocity_mps, tr.covariance, tr.confirmed,
-                                 tr.tcpa_s, tr.dcpa_m, tr.encounter))
+            for trk in tel.tracks:
+                trk_rows.append((t, trk.track_id, trk.position_m, trk.velocity_mps, trk.covariance, trk.confirmed,
+                                 trk.tcpa_s, trk.dcpa_m, trk.encounter))
         if tel.global_path_m is not last_global:
             last_global = tel.global_path_m
-            global_paths.append((t, np.array(last_global, float).reshape(-1, 2)))
+            tr.global_paths.append((t, np.array(last_global, float).reshape(-1, 2)))
         if tel.reroute_m is not last_reroute:
             last_reroute = tel.reroute_m
-            reroutes.append((t, np.array(last_reroute, float).reshape(-1, 2)))
+            tr.reroutes.append((t, np.array(last_reroute, float).reshape(-1, 2)))
         if (e - goal[0]) ** 2 + (nn - goal[1]) ** 2 <= goal_r2:
             n = i + 1
             break
         ship.step(cmd.rudder_rad, cmd.shaft_rpm, t, d)
 
-    return _trace(n, t_grid, own_pos, gnss_pos, stack_pos, cols, ca, draft, scenario, tgt_pos, tgt_hdg, tgt_spd,
-                  tgt_len, tgt_beam, det_chunks, scan_times, trk_rows, global_paths, reroutes)
+    tr.ukc_m[:] = tr.depth_m - draft
+    tr = tr.cut(n)
+    _add_detections(tr, scans)
+    _add_tracks(tr, trk_rows)
+    return tr
 
 
-def _trace(n, t_grid, own_pos, gnss_pos, stack_pos, c, ca, draft, scenario, tgt_pos, tgt_hdg, tgt_spd, tgt_len,
-           tgt_beam, det_chunks, scan_times, trk_rows, global_paths, reroutes) -> Trace:
-    """Assemble the trace from the buffers, cut to the ``n`` steps that ran."""
-    def cat(attr: str, dtype=float, width: int | None = None) -> np.ndarray:
-        parts = [getattr(s, attr) for _, s in det_chunks]
-        if not parts:
-            return np.zeros((0, width) if width else 0, dtype)
-        return np.concatenate(parts).astype(dtype)
+def _add_detections(tr: Trace, scans: list[RadarScan]) -> None:
+    """Concatenate the scans' detections into the trace's flat detection arrays."""
+    if not scans:
+        return
+    dets = [s.detections for s in scans]
+    tr.scan_t_s = np.array([d.t_s for d in dets], float)
+    tr.det_t_s = np.concatenate([np.full(len(d), d.t_s) for d in dets])
+    tr.det_position_m = np.concatenate([s.position_m for s in scans]).astype(float).reshape(-1, 2)
+    tr.det_range_m = np.concatenate([d.range_m for d in dets])
+    tr.det_bearing_rad = np.concatenate([d.bearing_rad for d in dets])
+    tr.det_snr_db = np.concatenate([d.snr_db for d in dets])
+    tr.det_truth_index = np.concatenate([s.truth_index for s in scans]).astype(np.int64)
 
-    det_t = np.concatenate([np.full(len(s.detections), t) for t, s in det_chunks]) if det_chunks else np.zeros(0)
-    dets = [s.detections for _, s in det_chunks]
 
-    def dcat(attr: str) -> np.ndarray:
-        return np.concatenate([getattr(d, attr) for d in dets]) if dets else np.zeros(0)
-
-    m = len(trk_rows)
-    return Trace(
-        t_s=t_grid[:n].copy(), own_position_m=own_pos[:n], own_heading_rad=c["hdg"][:n], own_sog_mps=c["sog"][:n],
-        own_u_mps=c["u"][:n], own_yaw_rate_rps=c["r"][:n], own_roll_rad=c["roll"][:n], rudder_rad=c["rud"][:n],
-        shaft_rpm=c["rpm"][:n], rudder_cmd_rad=c["rud_cmd"][:n], shaft_cmd_rpm=c["rpm_cmd"][:n],
-        depth_m=c["depth"][:n], ukc_m=c["depth"][:n] - draft, gnss_position_m=gnss_pos[:n],
-        desired_heading_rad=c["des_hdg"][:n], desired_speed_mps=c["des_spd"][:n], ca_active=ca[:n],
-        stack_position_m=stack_pos[:n],
-        target_ids=[t.id for t in scenario.targets], target_position_m=tgt_pos[:, :n],
-        target_heading_rad=tgt_hdg[:, :n], target_speed_mps=tgt_spd[:, :n], target_length_m=tgt_len,
-        target_beam_m=tgt_beam, own_length_m=float(S175_PARTICULARS.length_m),
-        own_beam_m=float(S175_PARTICULARS.beam_m), own_draft_m=float(draft),
-        det_t_s=det_t, det_position_m=cat("position_m", float, 2).reshape(-1, 2), det_range_m=dcat("range_m"),
-        det_bearing_rad=dcat("bearing_rad"), det_snr_db=dcat("snr_db"), det_truth_index=cat("truth_index", np.int64),
-        scan_t_s=np.array(scan_times, float),
-        trk_t_s=np.array([row[0] for row in trk_rows], float),
-        trk_id=np.array([row[1] for row in trk_rows], np.int64),
-        trk_position_m=np.array([row[2] for row in trk_rows], float).reshape(m, 2),
-        trk_velocity_mps=np.array([row[3] for row in trk_rows], float).reshape(m, 2),
-        trk_covariance=np.array([row[4] for row in trk_rows], float).reshape(m, 4, 4),
-        trk_confirmed=np.array([row[5] for row in trk_rows], bool),
-        trk_tcpa_s=np.array([row[6] for row in trk_rows], float),
-        trk_dcpa_m=np.array([row[7] for row in trk_rows], float),
-        trk_encounter=np.array([row[8] for row in trk_rows], dtype=object).astype(str) if m else np.zeros(0, str),
-        global_paths=global_paths, reroutes=reroutes,
-    )
+def _add_tracks(tr: Trace, rows: list[tuple]) -> None:
+    """Track samples (t, id, position, velocity, covariance, confirmed, tcpa, dcpa, encounter) as arrays."""
+    if not rows:
+        return
+    t, tid, pos, vel, cov, conf, tcpa, dcpa, enc = zip(*rows, strict=True)
+    tr.trk_t_s = np.array(t, float)
+    tr.trk_id = np.array(tid, np.int64)
+    tr.trk_position_m = np.array(pos, float).reshape(-1, 2)
+    tr.trk_velocity_mps = np.array(vel, float).reshape(-1, 2)
+    tr.trk_covariance = np.array(cov, float).reshape(-1, 4, 4)
+    tr.trk_confirmed = np.array(conf, bool)
+    tr.trk_tcpa_s = np.array(tcpa, float)
+    tr.trk_dcpa_m = np.array(dcpa, float)
+    tr.trk_encounter = np.array(enc, dtype=str)

@@ -8,7 +8,7 @@ detections over the run, M = number of track samples over the run. Frame and uni
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -69,3 +69,35 @@ class Trace:
     @property
     def n_steps(self) -> int:
         return int(self.t_s.shape[0])
+
+    @classmethod
+    def preallocate(cls, t_s: np.ndarray, target_ids: list[str], **static: object) -> Trace:
+        """A trace with zeroed per-step buffers for every time in ``t_s`` (the runner fills them in
+        place), empty detections and tracks, and the given non-per-step fields."""
+        n, k = t_s.shape[0], len(target_ids)
+        z1, z2 = (lambda: np.zeros(n)), (lambda: np.zeros((n, 2)))
+        per_step = {f: z2() if f in _PER_STEP_2D else z1() for f in PER_STEP_FIELDS if f != "t_s"}
+        per_step["ca_active"] = np.zeros(n, bool)
+        empty = dict(det_t_s=np.zeros(0), det_position_m=np.zeros((0, 2)), det_range_m=np.zeros(0),
+                     det_bearing_rad=np.zeros(0), det_snr_db=np.zeros(0), det_truth_index=np.zeros(0, np.int64),
+                     scan_t_s=np.zeros(0), trk_t_s=np.zeros(0), trk_id=np.zeros(0, np.int64),
+                     trk_position_m=np.zeros((0, 2)), trk_velocity_mps=np.zeros((0, 2)),
+                     trk_covariance=np.zeros((0, 4, 4)), trk_confirmed=np.zeros(0, bool), trk_tcpa_s=np.zeros(0),
+                     trk_dcpa_m=np.zeros(0), trk_encounter=np.zeros(0, str))
+        targets = dict(target_position_m=np.zeros((k, n, 2)), target_heading_rad=np.zeros((k, n)),
+                       target_speed_mps=np.zeros((k, n)))
+        return cls(t_s=t_s, target_ids=list(target_ids), **{**per_step, **empty, **targets, **static})
+
+    def cut(self, n: int) -> Trace:
+        """The first ``n`` steps (per-step arrays and target arrays sliced; the rest shared)."""
+        cut = {f: getattr(self, f)[:n] for f in PER_STEP_FIELDS}
+        cut.update({f: getattr(self, f)[:, :n] for f in ("target_position_m", "target_heading_rad",
+                                                         "target_speed_mps")})
+        return replace(self, **cut)
+
+
+PER_STEP_FIELDS = ("t_s", "own_position_m", "own_heading_rad", "own_sog_mps", "own_u_mps", "own_yaw_rate_rps",
+                   "own_roll_rad", "rudder_rad", "shaft_rpm", "rudder_cmd_rad", "shaft_cmd_rpm", "depth_m", "ukc_m",
+                   "gnss_position_m", "desired_heading_rad", "desired_speed_mps", "ca_active", "stack_position_m")
+"""Fields with one row per step."""
+_PER_STEP_2D = ("own_position_m", "gnss_position_m", "stack_position_m")

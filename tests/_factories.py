@@ -24,23 +24,15 @@ def straight_trace(*, dt_s: float = 1.0, n: int = 101, own_speed_mps: float = 10
         tp[j] = np.asarray(start) + spd * t[:, None] * np.array([np.sin(hdg), np.cos(hdg)])
         th[j] = hdg
         ts[j] = spd
-    z = np.zeros(n)
-    return Trace(
-        t_s=t, own_position_m=own, own_heading_rad=z.copy(), own_sog_mps=np.full(n, own_speed_mps),
-        own_u_mps=np.full(n, own_speed_mps), own_yaw_rate_rps=z.copy(), own_roll_rad=z.copy(),
-        rudder_rad=z.copy(), shaft_rpm=np.full(n, 80.0), rudder_cmd_rad=z.copy(), shaft_cmd_rpm=np.full(n, 80.0),
-        depth_m=np.full(n, depth_m), ukc_m=np.full(n, depth_m) - draft_m, gnss_position_m=own.copy(),
-        desired_heading_rad=z.copy(), desired_speed_mps=np.full(n, own_speed_mps), ca_active=np.zeros(n, bool),
-        stack_position_m=own.copy(), target_ids=[x[0] for x in targets], target_position_m=tp,
-        target_heading_rad=th, target_speed_mps=ts, target_length_m=np.full(k, 175.0),
-        target_beam_m=np.full(k, 25.4), own_length_m=175.0, own_beam_m=25.4, own_draft_m=draft_m,
-        det_t_s=np.zeros(0), det_position_m=np.zeros((0, 2)), det_range_m=np.zeros(0), det_bearing_rad=np.zeros(0),
-        det_snr_db=np.zeros(0), det_truth_index=np.zeros(0, np.int64), scan_t_s=np.zeros(0),
-        trk_t_s=np.zeros(0), trk_id=np.zeros(0, np.int64), trk_position_m=np.zeros((0, 2)),
-        trk_velocity_mps=np.zeros((0, 2)), trk_covariance=np.zeros((0, 4, 4)), trk_confirmed=np.zeros(0, bool),
-        trk_tcpa_s=np.zeros(0), trk_dcpa_m=np.zeros(0), trk_encounter=np.zeros(0, str),
-    )
-
+    tr = Trace.preallocate(t, [x[0] for x in targets], target_length_m=np.full(k, 175.0),
+                           target_beam_m=np.full(k, 25.4), own_length_m=175.0, own_beam_m=25.4, own_draft_m=draft_m)
+    tr.target_position_m[:], tr.target_heading_rad[:], tr.target_speed_mps[:] = tp, th, ts
+    tr.own_position_m[:] = tr.gnss_position_m[:] = tr.stack_position_m[:] = own
+    tr.own_sog_mps[:] = tr.own_u_mps[:] = tr.desired_speed_mps[:] = own_speed_mps
+    tr.shaft_rpm[:] = tr.shaft_cmd_rpm[:] = 80.0
+    tr.depth_m[:] = depth_m
+    tr.ukc_m[:] = depth_m - draft_m
+    return tr
 
 def env_weather(**kw: float) -> types.SimpleNamespace:
     """The weather attributes the environment reads (calm by default), as a plain namespace."""
