@@ -41,11 +41,30 @@ class BaselineConfig:
     reroute_replace_deg: float = 1.0  # a new reroute only if the course changes by more than this
     lost_track_hold_s: float = 60.0
     cdca_period_s: float = 0.0  # CDCA re-plans at most this often while a manoeuvre is under way (0: every scan)
-    goal_horizon_margin_s: float = 0.0  # threats are judged up to the time to the goal plus this  # keep CA on this long after an active track is lost
+    goal_horizon_margin_s: float = 0.0  # threats are judged up to the time to the goal plus this
+    lane_margin_m: float = 15.0  # starboard lane in narrow channels keeps half beam + this from the edge
+    narrow_width_m: float = 600.0  # water narrower than this across the route is a narrow channel (Rule 9)
+    route_near_m: float = 40.0  # within this of the route, following it is known to be shoal-free
+    approach_distance_m: float = 1500.0  # final approach: steer for the goal itself inside this range
+    approach_speed_factor: float = 0.5  # slow to this x cruise when the goal is inside the turning circle
+    turn_rate_rps: float = math.radians(0.45)  # autopilot reference turn rate (HeadingAutopilotConfig)
+    turn_radius_min_m: float = 750.0  # S175 steady turning radius at 10 deg rudder, low speed
+    reach_margin: float = 1.1  # the goal is reachable when it lies this x R outside the turning circle
+    lane_lookahead_m: float = 400.0  # ILOS lookahead on a route with a channel lane (tighter tracking)
+    crab_compensation: bool = True  # on a chart: desired heading = LOS course - estimated crab angle
+    crab_time_constant_s: float = 30.0  # low-pass of the crab angle (COG - heading)
+    crab_limit_rad: float = math.radians(20.0)
+    min_steerage_speed_mps: float = 4.5  # never slow below this to avoid (loss of steerage in wind)
 
 
 def _project(path: np.ndarray, point: tuple[float, float], ahead_m: float) -> tuple[np.ndarray, int]:
     """Point ``ahead_m`` along ``path`` beyond the projection of ``point``; and its segment index."""
+    target, k, _ = _project_dist(path, point, ahead_m)
+    return target, k
+
+
+def _project_dist(path: np.ndarray, point: tuple[float, float], ahead_m: float) -> tuple[np.ndarray, int, float]:
+    """As :func:`_project`, plus the distance from ``point`` to the path."""
     best = (math.inf, 0, 0.0)
     for k in range(len(path) - 1):
         a, b = path[k], path[k + 1]
@@ -56,17 +75,17 @@ def _project(path: np.ndarray, point: tuple[float, float], ahead_m: float) -> tu
         dist = math.hypot(point[0] - q[0], point[1] - q[1])
         if dist < best[0]:
             best = (dist, k, s * math.sqrt(L2))
-    _, k, s = best
+    dist, k, s = best
     remaining = ahead_m
     while k < len(path) - 1:
         seg = float(np.hypot(*(path[k + 1] - path[k])))
         if s + remaining <= seg or k == len(path) - 2:
             f = min(1.0, (s + remaining) / seg) if seg > 0 else 1.0
-            return path[k] + f * (path[k + 1] - path[k]), k
+            return path[k] + f * (path[k + 1] - path[k]), k, dist
         remaining -= seg - s
         s = 0.0
         k += 1
-    return path[-1].copy(), len(path) - 2
+    return path[-1].copy(), len(path) - 2, dist
 
 
 class BaselineStack:
@@ -88,17 +107,28 @@ class BaselineStack:
         self.own = OwnShipFilter()
         self.tracker = Tracker(cfg.tracker)
         self.awareness = Awareness(cfg.awareness)
-        self.cdca = VelocityObstacleCDCA(cfg.cdca, context.occupancy)
+        self.half_beam_m = 0.5 * float(p.beam_m)
+        self.cdca = VelocityObstacleCDCA(cfg.cdca, context.occupancy, half_beam_m=self.half_beam_m)
         self.autopilot = HeadingAutopilot(replace(cfg.autopilot, max_rudder_rad=min(
             cfg.autopilot.max_rudder_rad, float(p.max_rudder_rad))))
         self.speed_ctl = SpeedController(replace(cfg.speed, max_rpm=min(cfg.speed.max_rpm, float(p.max_shaft_rpm))))
-        self.planner = GlobalPlanner(context.occupancy)
+        self.planner = GlobalPlanner(context.occupancy, half_beam_m=self.half_beam_m, lane_margin_m=cfg.lane_margin_m,
+                                     narrow_width_m=cfg.narrow_width_m)
+        self.goal_radius_m = float(getattr(context, "goal_radius_m", 200.0))
         self.route_guidance = ILOSGuidance(cfg.lookahead_m, cfg.ilos_kappa, cfg.acceptance_radius_m)
+        self.crab_rad = 0.0
+        self._crab_n = 0
+        self.on_chart = context.occupancy is not None
         self.reroute_guidance = ILOSGuidance(cfg.lookahead_m, cfg.ilos_kappa, cfg.acceptance_radius_m)
         self.global_path: np.ndarray = _EMPTY
         self.reroute: np.ndarray = _EMPTY
         self.reroute_speed_mps = self.cruise_mps
         self.reroute_course_rad: float | None = None
+        self.follow_route = False  # avoidance by following the route (lane) at reroute_speed_mps
+        self.replanned = False  # boxed in: the route was replanned from here during this avoidance
+        self.approach_hold = False  # final approach: holding course until the goal leaves the turning circle
+        self.approach_slow = False
+        self.approach_active = False
         self.ca_active = False
         self.hold_until_s = -math.inf
         self.desired_heading_rad = 0.0
@@ -124,9 +154,17 @@ class BaselineStack:
         if observation.radar is not None:
             self._scan(observation)
         # guidance (every step)
-        guid = self.reroute_guidance if len(self.reroute) else self.route_guidance
+        on_reroute = bool(len(self.reroute)) and not self.follow_route
+        guid = self.reroute_guidance if on_reroute else self.route_guidance
         psi_d = guid.update(own.east_m, own.north_m, self.dt_s)
         u_d = self.reroute_speed_mps if len(self.reroute) else self.cruise_mps
+        is_heading = False
+        if not on_reroute:
+            psi_d, u_d, is_heading = self._goal_approach(psi_d, u_d)
+        if self.on_chart and self.config.crab_compensation:
+            crab = self._crab()
+            if not is_heading:
+                psi_d = (psi_d - crab) % TWO_PI
         self.guidance_heading_rad = psi_d
         self.desired_speed_mps = u_d
         # control (every step)
@@ -147,9 +185,91 @@ class BaselineStack:
         own = self.own
         start = np.array((own.east_m, own.north_m))
         self.global_path = self.planner.plan(start, self.goal)
+        if self.planner.lane_offset_m > 0.0:
+            self.route_guidance.lookahead_m = self.config.lane_lookahead_m
         self.route_guidance.set_path([tuple(p) for p in self.global_path])
         self.autopilot.reset(own.heading_rad)
         self.started = True
+
+    def _crab(self) -> float:
+        """Low-passed crab angle ``beta = COG - heading`` (drift by current and wind).
+
+        Subtracting it from the LOS course turns the path-following course into a heading
+        (course control with crab-angle compensation; Fossen 2021, 12.4.3), so a cross current
+        in a channel is compensated at once instead of by the slow ILOS integral.
+        """
+        own = self.own
+        cfg = self.config
+        if own.speed_mps < 1.0 or math.hypot(own.v_east_mps, own.v_north_mps) < 1.0:
+            return self.crab_rad
+        cog = math.atan2(own.v_east_mps, own.v_north_mps)
+        beta = (cog - own.heading_rad + math.pi) % TWO_PI - math.pi
+        self._crab_n += 1
+        a = max(self.dt_s / cfg.crab_time_constant_s, 1.0 / self._crab_n)  # running mean at first
+        self.crab_rad += a * (beta - self.crab_rad)
+        lim = cfg.crab_limit_rad
+        self.crab_rad = max(-lim, min(lim, self.crab_rad))
+        return self.crab_rad
+
+    def turning_radius_m(self, speed_mps: float) -> float:
+        """Radius the ship turns on under the autopilot: the reference-rate limit or the rudder limit."""
+        cfg = self.config
+        return max(speed_mps / cfg.turn_rate_rps, cfg.turn_radius_min_m)
+
+    def _goal_approach(self, psi_d: float, u_d: float) -> tuple[float, float, bool]:
+        """Final approach to the goal without orbiting it; returns (angle, speed, angle is a heading).
+
+        Method: inside ``approach_distance_m``, a ship that is off its route by more than half
+        the goal radius (it comes back beside the goal after an avoidance) steers for the goal
+        itself (pure pursuit; on a chart only if the straight line to the goal is free with the
+        hull margin) instead of following the route line past the goal. Reachability is a
+        turning-circle test (the geometry of Dubins paths, Dubins 1957): with radius
+        ``R = max(u / r_ref, R_min)`` the circle on the goal's side has its centre ``R`` abeam;
+        a goal inside that circle cannot be reached by turning (the ship would orbit it). Then
+        the ship slows to ``approach_speed_factor`` x cruise (at least the steerage speed; the
+        radius shrinks to the rudder limit, ~750 m for the S175) and holds its heading until the
+        goal lies ``reach_margin`` x R outside the circle, then turns in. Hysteresis: once turning
+        in, the hold resumes only if the goal falls inside 0.8 R.
+        """
+        own = self.own
+        ge, gn = float(self.goal[0]) - own.east_m, float(self.goal[1]) - own.north_m
+        dist = math.hypot(ge, gn)
+        cfg = self.config
+        g = self.route_guidance
+        # pursuit: past the end of the route, or off the route near the goal; sticky out to twice
+        # the approach distance once started (a hold may carry the ship out of the approach zone)
+        off_route = abs(g.cross_track_m) > 0.5 * self.goal_radius_m or g.finished
+        if self.approach_active:
+            self.approach_active = dist <= 2.0 * cfg.approach_distance_m or g.finished
+        else:
+            self.approach_active = (dist <= cfg.approach_distance_m and off_route) or g.finished
+        if not self.approach_active or dist <= self.goal_radius_m * 0.5:
+            self.approach_hold = self.approach_slow = False
+            return psi_d, u_d, False
+        bearing = math.atan2(ge, gn)
+        psi = own.heading_rad
+        rel = (bearing - psi + math.pi) % TWO_PI - math.pi
+        sig = 1.0 if rel >= 0.0 else -1.0
+        u = max(own.speed_mps, 0.5)
+        R = self.turning_radius_m(u)
+        ce = own.east_m + sig * R * math.cos(psi)
+        cn = own.north_m - sig * R * math.sin(psi)
+        d_c = math.hypot(float(self.goal[0]) - ce, float(self.goal[1]) - cn)
+        if self.approach_hold:
+            self.approach_hold = d_c < cfg.reach_margin * R
+        else:
+            self.approach_hold = d_c < 0.8 * R
+        if self.approach_hold:
+            self.approach_slow = True
+        u_slow = max(cfg.approach_speed_factor * self.cruise_mps, min(self.cruise_mps, cfg.min_steerage_speed_mps))
+        u_out = min(u_d, u_slow) if self.approach_slow else u_d
+        if self.approach_hold:
+            return self.autopilot.psi_ref, u_out, True
+        grid = self.context.occupancy if self.context is not None else None
+        if grid is not None and not segment_free(grid, np.array((own.east_m, own.north_m)), self.goal,
+                                                 lateral_m=self.half_beam_m):
+            return psi_d, u_out, False
+        return bearing % TWO_PI, u_out, False
 
     def _route_course(self, pos: tuple[float, float]) -> float:
         """Course the ship would steer to resume its route from ``pos`` (pure pursuit on the path)."""
@@ -196,21 +316,64 @@ class BaselineStack:
                 a = state[trk.track_id]
                 sig = math.sqrt(max(float(trk.P[0, 0]), float(trk.P[1, 1])))
                 obstacles.append(Obstacle((float(trk.x[0]), float(trk.x[1])), (float(trk.x[2]), float(trk.x[3])),
-                                          sig, a.encounter, a.active, a.tcpa_s))
+                                          sig, a.encounter, a.active, a.tcpa_s, a.range_m))
             due = not len(self.reroute) or obs.t_s - self._last_cdca_s >= self.config.cdca_period_s - 1e-6
             if due and (len(self.reroute) or self.cdca.needs_action(obstacles)):
                 self._last_cdca_s = obs.t_s
-                dec = self.cdca.decide(pos, chi_r, self.cruise_mps, obstacles, horizon, (ve, vn), self._route_point(pos))
-                self._set_reroute(pos, dec.course_rad, dec.speed_mps)
+                route_point = self._route_point(pos)
+                dec = self.cdca.decide(pos, chi_r, self.cruise_mps, obstacles, None, (ve, vn), route_point,
+                                       route_feasible=self._route_feasible(pos, route_point),
+                                       goal_m=(float(self.goal[0]), float(self.goal[1])),
+                                       goal_radius_m=self.goal_radius_m)
+                if not dec.static_ok and self.context is not None and self.context.occupancy is not None:
+                    # boxed in by shoals: replan from here (once per avoidance) and follow it slowly
+                    if not self.replanned:
+                        self._replan(pos)
+                        self.replanned = True
+                    dec.follow_route = True
+                speed = max(dec.speed_mps, min(self.cruise_mps, self.config.min_steerage_speed_mps))
+                self._set_reroute(pos, dec.course_rad, speed, dec.follow_route)
         elif was_active:
             self._end_avoidance(pos)
         self.ca_log.append((obs.t_s, self.ca_active))
 
-    def _set_reroute(self, pos: tuple[float, float], course_rad: float, speed_mps: float) -> None:
-        prev = self.reroute_course_rad
-        if prev is not None and len(self.reroute) and speed_mps == self.reroute_speed_mps and \
-                abs((course_rad - prev + math.pi) % TWO_PI - math.pi) < math.radians(self.config.reroute_replace_deg):
+    def _route_feasible(self, pos: tuple[float, float], route_point: tuple[float, float]) -> bool:
+        """On a chart: following the route from ``pos`` is known to be shoal-free.
+
+        The route itself was checked with the hull margin when planned; the ship is on it (within
+        ``route_near_m``) or the straight line to the pure-pursuit point is free with the margin.
+        """
+        grid = self.context.occupancy if self.context is not None else None
+        if grid is None or len(self.global_path) < 2:
+            return False
+        _, _, dist = _project_dist(self.global_path, pos, 0.0)
+        return dist <= self.config.route_near_m or segment_free(grid, np.array(pos), np.array(route_point),
+                                                                lateral_m=self.half_beam_m)
+
+    def _replan(self, pos: tuple[float, float]) -> None:
+        try:
+            path = self.planner.plan(np.array(pos), self.goal)
+        except ValueError:
             return
+        self.global_path = path
+        self.route_guidance.set_path([tuple(p) for p in path])
+
+    def _set_reroute(self, pos: tuple[float, float], course_rad: float, speed_mps: float,
+                     follow_route: bool = False) -> None:
+        if follow_route:
+            # avoidance by speed on the route (a lane in a channel): the route guidance keeps
+            # steering; reroute_m shows the route ahead for the record
+            if not (self.follow_route and len(self.reroute) and speed_mps == self.reroute_speed_mps):
+                self.reroute = np.array([pos, self._route_point(pos)])
+            self.follow_route = True
+            self.reroute_course_rad = course_rad
+            self.reroute_speed_mps = speed_mps
+            return
+        prev = self.reroute_course_rad
+        if prev is not None and len(self.reroute) and not self.follow_route and speed_mps == self.reroute_speed_mps \
+                and abs((course_rad - prev + math.pi) % TWO_PI - math.pi) < math.radians(self.config.reroute_replace_deg):
+            return
+        self.follow_route = False
         L = self.config.reroute_length_m
         self.reroute = np.array([pos, (pos[0] + L * math.sin(course_rad), pos[1] + L * math.cos(course_rad))])
         self.reroute_guidance.set_path([tuple(p) for p in self.reroute])
@@ -218,18 +381,23 @@ class BaselineStack:
         self.reroute_speed_mps = speed_mps
 
     def _end_avoidance(self, pos: tuple[float, float]) -> None:
-        """Return to the route: open sea straight to the goal; on a chart rejoin or replan."""
+        """Return to the route: open sea straight to the goal; on a chart keep, rejoin or replan."""
+        was_following = self.follow_route
         self.reroute = _EMPTY
         self.reroute_course_rad = None
         self.reroute_speed_mps = self.cruise_mps
+        self.follow_route = False
+        self.replanned = False
         self.cdca.reset()
         start = np.array(pos)
         if self.context is None or self.context.occupancy is None:
             path = np.array([start, self.goal])
         else:
-            target, k = _project(self.global_path, pos, self.config.rejoin_lookahead_m)
+            target, k, dist = _project_dist(self.global_path, pos, self.config.rejoin_lookahead_m)
             grid = self.context.occupancy
-            if segment_free(grid, start, target):
+            if was_following and dist <= self.config.route_near_m:
+                return  # still on the route (the lane): nothing to rejoin
+            if segment_free(grid, start, target, lateral_m=self.half_beam_m):
                 path = np.vstack((start, target, self.global_path[k + 1:]))
             else:
                 try:

@@ -10,7 +10,8 @@ track's position standard deviation (the uncertainty-aware VO).
 
 Candidate (course, speed) pairs around the route course are scored with
 
-    J = (w_course dchi^2 + w_speed ((u_d - u)/u_d)^2 + w_hyst (chi - chi_prev)^2) (0.5 + T_res/T_ref)
+    J = (w_course dchi^2 + w_speed ((u_d - u)/u_d)^2 + w_hyst (chi - chi_prev)^2 + w_hyst_u ((u - u_prev)/u_d)^2)
+        (0.5 + T_res/T_ref)
         + w_port max(0, -dchi) + w_side [wrong passing side] + w_risk sum (1 - margin/R_comfort)+
 
 (``T_res``: how long the candidate must be held before resuming the route is safe, found by
@@ -19,10 +20,27 @@ threat for ever, a classic failure of plain VO cost functions)
 
 where the COLREG terms apply to tracks whose encounter requires action (head-on, Rule 14, and
 give-way crossing, Rule 15: starboard alteration, pass the target on the own port side / astern of
-it; a stand-on vessel that must act, Rule 17(c): no port turn for a vessel on the port side). Hard
-constraints: a candidate whose straight path over the static horizon meets a blocked grid cell
-(land or water shallower than the safe depth, with a beam margin) is never chosen while another
-exists, and a candidate outside every VO is always chosen over one inside any VO.
+it; a stand-on vessel that must act, Rule 17(c): no port turn for a vessel on the port side).
+
+Static obstacles (hard constraint, never traded against the VO cost): each candidate's *swept
+path* is checked against the occupancy grid over the static horizon: the ship holds its current
+course for the rudder delay, turns towards the candidate course on a circle of radius
+``max(u / turn_rate, turn_radius_min)`` (the S175 steady turning radius at 10 deg rudder is
+650-750 m, its tactical diameter 1.36-1.57 km; the autopilot's 0.45 deg/s reference rate makes it
+1.27 km at 10 m/s), then runs straight; the centre line and both lines at half-beam + margin
+to either side are sampled every half cell. On a chart the baseline may declare *following the
+route* feasible (the route, a starboard lane in channels, is checked with the hull margin when
+planned); the route-course candidates then stand for "follow the route at this speed" and are
+static-safe by construction. A candidate outside every VO is chosen over one inside any VO; when
+every static-safe candidate violates a VO (a meeting in a narrow channel), the least violation is
+chosen with a preference for lower speed (Rule 6, Rule 8(e)); when no candidate is static-safe
+(boxed in), the one whose swept path stays free longest at the lowest speed is returned flagged
+``static_ok=False`` so the caller can replan. Never a grounding candidate while another exists.
+
+Stand-on vessels keep course and speed (Rule 17(a)(i)) until the threat's TCPA is below
+``standon_action_tcpa_s`` or it is already closer than ``close_quarters_m``: with a target that
+starts 600 m abeam on a converging course the close-quarters situation exists from the start and
+waiting for the give-way vessel only loses distance (Rule 17(a)(ii), 17(b)).
 """
 
 from __future__ import annotations
@@ -53,10 +71,13 @@ class CDCAConfig:
     k_sigma: float = 2.0  # inflation: R = d_vo + k * position sigma of the track
     comfort_factor: float = 1.4  # soft margin up to comfort_factor * R
     horizon_s: float = 900.0
-    course_offsets_deg: tuple[float, ...] = tuple(float(x) for x in range(-90, 91, 5))
+    course_offsets_deg: tuple[float, ...] = tuple(float(x) for x in range(-150, 151, 5))
     speed_factors: tuple[float, ...] = (1.0, 0.75, 0.5)
     static_horizon_m: float = 2500.0
-    static_lateral_m: float = 40.0  # half beam plus a margin, checked either side of the path
+    static_lateral_m: float = 40.0  # half beam plus a margin, checked either side of the path (see half_beam_m)
+    static_margin_m: float = 15.0  # with a known half beam the lateral check is half_beam + this
+    turn_radius_min_m: float = 750.0  # S175 steady turning radius at 10 deg rudder, low speed (650-750 m)
+    w_slow_unsafe: float = 0.5  # inside some VO with no free candidate: prefer lower speed (Rule 8(e))
     resolve_time_ref_s: float = 300.0  # deviation cost x (0.5 + time to resolve the encounter / this)
     resolve_step_s: float = 20.0
     resolve_max_s: float = 800.0
@@ -65,10 +86,12 @@ class CDCAConfig:
     w_course: float = 1.0
     w_speed: float = 6.0
     w_hyst: float = 4.0
+    w_hyst_speed: float = 4.0  # x ((u - u_prev) / u_route)^2: no speed flicker from scan to scan
     w_port: float = 3.0
     w_side: float = 2.0
     w_risk: float = 1.0
     standon_action_tcpa_s: float = 240.0  # a stand-on vessel acts when the threat is this close in time
+    close_quarters_m: float = 1200.0  # ... or this close in range (1.5 x the VO radius)
     max_range_m: float = 12000.0
 
 
@@ -82,6 +105,7 @@ class Obstacle:
     encounter: str = "none"
     active: bool = False
     tcpa_s: float = math.inf
+    range_m: float = math.inf
 
 
 def _segment_min(p0: np.ndarray, w: np.ndarray, t_max: np.ndarray) -> np.ndarray:
@@ -92,13 +116,13 @@ def _segment_min(p0: np.ndarray, w: np.ndarray, t_max: np.ndarray) -> np.ndarray
     return np.where(t_max >= 0.0, np.hypot(d[..., 0], d[..., 1]), np.inf)
 
 
-def vo_min_distance(p_rel: np.ndarray, v_target: np.ndarray, v_cand: np.ndarray, horizon_s: float,
+def vo_min_distance(p_rel: np.ndarray, v_target: np.ndarray, v_cand: np.ndarray, horizon_s: float | np.ndarray,
                     v_now: np.ndarray | None = None, delay_s: np.ndarray | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
     """Minimum distance within the horizon and the signed miss distance, candidates x obstacles.
 
     ``p_rel`` (M, 2) target positions relative to the own ship, ``v_target`` (M, 2), ``v_cand``
-    (C, 2). With ``v_now`` and ``delay_s`` (C,) the own ship keeps ``v_now`` for the candidate's
+    (C, 2), ``horizon_s`` a scalar or one per candidate (C,). With ``v_now`` and ``delay_s`` (C,) the own ship keeps ``v_now`` for the candidate's
     delay (the time a sluggish ship needs to come round) before it takes ``v_cand``; without them
     this is the plain truncated VO of Fiorini & Shiller 1998. Returns (C, M) arrays ``d_min`` and
     ``m = (p x w)/|w|`` with ``w = v_t - v`` (m > 0: the target passes on the own port side, i.e.
@@ -108,13 +132,14 @@ def vo_min_distance(p_rel: np.ndarray, v_target: np.ndarray, v_cand: np.ndarray,
     w = v_target[None, :, :] - v_cand[:, None, :]  # (C, M, 2)
     if v_now is None or delay_s is None:
         p2 = np.broadcast_to(p_rel[None, :, :], w.shape)
-        d_min = _segment_min(p2, w, np.full((C, 1), float(horizon_s)))
+        d_min = _segment_min(p2, w, np.broadcast_to(np.asarray(horizon_s, float).reshape(-1, 1), (C, 1)))
     else:
-        tau = np.minimum(np.asarray(delay_s, float), horizon_s)[:, None]  # (C, 1)
+        h = np.broadcast_to(np.asarray(horizon_s, float).reshape(-1, 1), (C, 1))
+        tau = np.minimum(np.asarray(delay_s, float)[:, None], h)  # (C, 1)
         w0 = (v_target - np.asarray(v_now, float)[None, :])[None, :, :]  # (1, M, 2)
         d1 = _segment_min(np.broadcast_to(p_rel[None], w.shape), np.broadcast_to(w0, w.shape), tau)
         p2 = p_rel[None, :, :] + w0 * tau[..., None]
-        d2 = _segment_min(p2, w, horizon_s - tau)
+        d2 = _segment_min(p2, w, h - tau)
         d_min = np.minimum(d1, d2)
     w2s = np.maximum((w * w).sum(-1), 1e-12)
     m = (p2[..., 0] * w[..., 1] - p2[..., 1] * w[..., 0]) / np.sqrt(w2s)
@@ -131,52 +156,122 @@ def in_velocity_obstacle(p_rel: np.ndarray, v_target: np.ndarray, radius_m: np.n
     return (d_min < np.asarray(radius_m)[None, :]).any(axis=1)
 
 
+def swept_path(own_m: tuple[float, float], course0_rad: float, courses_rad: np.ndarray, length_m: float,
+               step_m: float, turn_radius_m: float, delay_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Centre line of the manoeuvre to each candidate course, sampled along the arc length.
+
+    The ship holds ``course0_rad`` for ``delay_m``, turns the short way on a circle of radius
+    ``turn_radius_m`` until it heads ``courses_rad[c]``, then runs straight (a Dubins-like
+    straight-arc-straight path). Returns east, north and course at every sample, (C, S) each.
+    """
+    s = np.arange(0.0, length_m + step_m / 2.0, step_m)[None, :]
+    chi0 = float(course0_rad)
+    dchi = wrap_pi_array(np.asarray(courses_rad, float) - chi0)[:, None]
+    sig = np.where(dchi >= 0.0, 1.0, -1.0)
+    R = float(turn_radius_m)
+    arc = np.abs(dchi) * R
+    p0 = np.asarray(own_m, float)
+    h0 = np.array((math.sin(chi0), math.cos(chi0)))
+    n0 = np.array((math.cos(chi0), -math.sin(chi0)))  # starboard normal
+    p1 = p0 + delay_m * h0
+    ce = p1[0] + sig * R * n0[0]
+    cn = p1[1] + sig * R * n0[1]
+    theta = np.clip((s - delay_m) / R, 0.0, np.abs(dchi))
+    chi = chi0 + sig * theta
+    e = ce - sig * R * np.cos(chi)
+    n = cn + sig * R * np.sin(chi)
+    # straight part before the turn
+    before = s < delay_m
+    e = np.where(before, p0[0] + s * h0[0], e)
+    n = np.where(before, p0[1] + s * h0[1], n)
+    # straight part after the turn
+    after = s > delay_m + arc
+    rest = s - delay_m - arc
+    e = np.where(after, e + rest * np.sin(chi), e)
+    n = np.where(after, n + rest * np.cos(chi), n)
+    return e, n, np.broadcast_to(chi, e.shape)
+
+
 @dataclass(slots=True)
 class Decision:
     course_rad: float
     speed_mps: float
     free: bool  # outside every VO
     static_ok: bool
+    follow_route: bool = False  # the choice is "follow the (feasible) route at speed_mps"
 
 
 class VelocityObstacleCDCA:
     """Sampling-based COLREG velocity-obstacle planner with static-obstacle checks."""
 
-    def __init__(self, config: CDCAConfig | None = None, grid: OccupancyGrid | None = None) -> None:
+    def __init__(self, config: CDCAConfig | None = None, grid: OccupancyGrid | None = None,
+                 half_beam_m: float | None = None) -> None:
         self.config = config or CDCAConfig()
         self.grid = grid
         self.prev_course_rad: float | None = None
+        self.prev_speed_mps: float | None = None
+        cfg = self.config
+        self.lateral_m = cfg.static_lateral_m if half_beam_m is None else half_beam_m + cfg.static_margin_m
+        # candidate grid (constant per run)
+        offs = np.radians(np.asarray(cfg.course_offsets_deg, float))
+        self._factors = np.asarray(cfg.speed_factors, float)
+        self._dchi = np.repeat(offs, len(self._factors))
+        self._factor = np.tile(self._factors, len(offs))
+        self._route_cand = np.abs(self._dchi) < 1e-9
 
     def reset(self) -> None:
         self.prev_course_rad = None
+        self.prev_speed_mps = None
 
-    def static_free_distance(self, own_m: tuple[float, float], courses_rad: np.ndarray) -> np.ndarray:
-        """Free distance (m) along each course before the swept path meets a blocked cell."""
+    def static_free_distance(self, own_m: tuple[float, float], courses_rad: np.ndarray,
+                             course_now_rad: float | None = None, speed_mps: float = 0.0) -> np.ndarray:
+        """Free distance (m) along each candidate's swept path before it meets a blocked cell.
+
+        With ``course_now_rad`` the path includes the turn from the current course
+        (:func:`swept_path`, radius ``max(speed / turn_rate, turn_radius_min)``, after the rudder
+        delay); without it, straight lines from the own position. The centre line and the lines
+        at +-``lateral_m`` (half-beam plus margin) are sampled every half cell.
+        """
         cfg = self.config
         L = cfg.static_horizon_m
+        courses_rad = np.asarray(courses_rad, float)
         if self.grid is None:
             return np.full(len(courses_rad), L)
-        step = max(self.grid.cell_m / 2.0, 10.0)
-        s = np.arange(0.0, L + step, step)
-        ce, cn = np.sin(courses_rad)[:, None], np.cos(courses_rad)[:, None]
-        free_dist = np.full(len(courses_rad), L)
-        for lat in (0.0, -cfg.static_lateral_m, cfg.static_lateral_m):
-            e = own_m[0] + ce * s[None, :] + cn * lat
-            n = own_m[1] + cn * s[None, :] - ce * lat
-            blocked = self.grid.is_blocked(e, n)
-            first = np.where(blocked.any(axis=1), s[np.argmax(blocked, axis=1)], L)
-            free_dist = np.minimum(free_dist, first)
-        return free_dist
+        step = self.grid.cell_m / 2.0
+        uniq, inv = np.unique(np.round(courses_rad, 9), return_inverse=True)
+        if course_now_rad is None:
+            s = np.arange(0.0, L + step / 2.0, step)[None, :]
+            e = own_m[0] + np.sin(uniq)[:, None] * s
+            n = own_m[1] + np.cos(uniq)[:, None] * s
+            chi = np.broadcast_to(uniq[:, None], e.shape)
+            s_row = s[0]
+        else:
+            R = max(speed_mps / cfg.turn_rate_rps, cfg.turn_radius_min_m)
+            e, n, chi = swept_path(own_m, course_now_rad, uniq, L, step, R, cfg.delay_base_s * speed_mps)
+            s_row = np.arange(e.shape[1]) * step
+        lat = self.lateral_m
+        ne, nn = np.cos(chi) * lat, -np.sin(chi) * lat
+        blocked = self.grid.is_blocked(e, n) | self.grid.is_blocked(e + ne, n + nn) | self.grid.is_blocked(e - ne, n - nn)
+        first = np.where(blocked.any(axis=1), s_row[np.argmax(blocked, axis=1)], L)
+        return first[inv]
 
     def decide(self, own_m: tuple[float, float], route_course_rad: float, route_speed_mps: float,
                obstacles: list[Obstacle], horizon_s: float | None = None,
                own_vel_mps: tuple[float, float] | None = None,
-               route_point_m: tuple[float, float] | None = None) -> Decision:
+               route_point_m: tuple[float, float] | None = None, route_feasible: bool = False,
+               goal_m: tuple[float, float] | None = None, goal_radius_m: float = 200.0) -> Decision:
         """Best (course, speed) for the current situation.
 
         ``horizon_s`` caps the VO horizon (time to the goal); with the current own velocity
         ``own_vel_mps`` each candidate is delayed by the time the ship needs to come round to it
-        (``delay_base + |dchi| / (2 turn_rate)``: half the turn is flown on the old course).
+        (``delay_base + |dchi| / (2 turn_rate)``: half the turn is flown on the old course), and
+        its swept path on the chart starts with that turn. ``route_feasible``: following the
+        route from here is known to be free of shoals (the route-course candidates then mean
+        "follow the route at this speed", ``Decision.follow_route``). ``goal_m``: the voyage ends
+        at the goal, so a candidate whose straight line passes within ``goal_radius_m`` of it is
+        judged only up to its arrival (along-track distance / speed); every other candidate over
+        the full horizon (a threat near the goal must not look harmless to a candidate that runs
+        past the goal).
         """
         cfg = self.config
         horizon = cfg.horizon_s if horizon_s is None else min(cfg.horizon_s, horizon_s)
@@ -186,9 +281,18 @@ class VelocityObstacleCDCA:
         speed = np.tile(spd, len(offs))
         course = (route_course_rad + dchi) % TWO_PI
         v_cand = np.column_stack((speed * np.sin(course), speed * np.cos(course)))
+        if goal_m is not None:
+            ge, gn = goal_m[0] - own_m[0], goal_m[1] - own_m[1]
+            he, hn = np.sin(course), np.cos(course)
+            along = ge * he + gn * hn
+            cross = np.abs(ge * hn - gn * he)
+            reaches = (along > 0.0) & (cross <= goal_radius_m)
+            horizon = np.where(reaches, np.minimum(horizon, along / np.maximum(speed, 0.1)), horizon)
         cost = cfg.w_course * dchi**2 + cfg.w_speed * ((route_speed_mps - speed) / max(route_speed_mps, 0.1)) ** 2
         if self.prev_course_rad is not None:
             cost += cfg.w_hyst * wrap_pi_array(course - self.prev_course_rad) ** 2
+        if self.prev_speed_mps is not None:
+            cost += cfg.w_hyst_speed * ((speed - self.prev_speed_mps) / max(route_speed_mps, 0.1)) ** 2
         obs = [o for o in obstacles
                if math.hypot(o.position_m[0] - own_m[0], o.position_m[1] - own_m[1]) < cfg.max_range_m]
         if obs:
@@ -238,24 +342,36 @@ class VelocityObstacleCDCA:
         else:
             violation = np.zeros(len(course))
             free = np.ones(len(course), bool)
-        free_dist = self.static_free_distance(own_m, course)
+        route_cand = np.abs(dchi) < 1e-9
+        if self.grid is None:
+            free_dist = np.full(len(course), cfg.static_horizon_m)
+        elif own_vel_mps is not None:
+            v0 = np.asarray(own_vel_mps, float)
+            free_dist = self.static_free_distance(own_m, course, math.atan2(v0[0], v0[1]), float(np.hypot(*v0)))
+        else:
+            free_dist = self.static_free_distance(own_m, course)
         static_ok = free_dist >= cfg.static_horizon_m - 1e-9
+        if route_feasible and self.grid is not None:
+            static_ok = static_ok | route_cand
+        slow = cfg.w_slow_unsafe * speed / max(route_speed_mps, 0.1)
         if (free & static_ok).any():
             pool = free & static_ok
             score = cost
         elif static_ok.any():
             pool = static_ok
-            score = cost + 100.0 * violation
-        else:  # boxed in by shoals: go where the water is free longest, slowly
-            pool = np.ones(len(course), bool)
-            score = cost + 100.0 * violation - 1e3 * free_dist / cfg.static_horizon_m
+            score = cost + 100.0 * violation + slow
+        else:  # boxed in by shoals: where the water stays free longest, at the lowest speed
+            pool = speed <= speed.min() + 1e-9
+            score = -free_dist + 1e-3 * (cost + 100.0 * violation)
         idx = int(np.argmin(np.where(pool, score, np.inf)))
         self.prev_course_rad = float(course[idx])
-        return Decision(float(course[idx]), float(speed[idx]), bool(free[idx]), bool(static_ok[idx]))
+        self.prev_speed_mps = float(speed[idx])
+        follow = bool(route_feasible and self.grid is not None and route_cand[idx])
+        return Decision(float(course[idx]), float(speed[idx]), bool(free[idx]), bool(static_ok[idx]), follow)
 
     def _resolve_time(self, p_rel: np.ndarray, v_t: np.ndarray, radius: np.ndarray, v_cand: np.ndarray,
                       own_m: tuple[float, float], route_point_m: tuple[float, float], speed_mps: float,
-                      horizon_s: float) -> np.ndarray:
+                      horizon_s: float | np.ndarray) -> np.ndarray:
         """(C,) earliest time at which, having held the candidate, resuming the route is safe.
 
         At each time ``t`` of a grid the own ship (at ``own + v t``) would turn towards
@@ -264,6 +380,7 @@ class VelocityObstacleCDCA:
         """
         cfg = self.config
         ts = np.arange(0.0, cfg.resolve_max_s + 1e-9, cfg.resolve_step_s)  # (K,)
+        h = np.broadcast_to(np.asarray(horizon_s, float).reshape(-1, 1), (len(v_cand), 1))
         own = v_cand[:, None, :] * ts[None, :, None]  # (C, K, 2) relative to the current position
         to_rp = np.asarray(route_point_m, float)[None, None, :] - np.asarray(own_m, float) - own
         dist = np.hypot(to_rp[..., 0], to_rp[..., 1])
@@ -272,7 +389,7 @@ class VelocityObstacleCDCA:
         w = v_t[None, None, :, :] - v_r[:, :, None, :]  # (C, K, M, 2)
         w2 = np.maximum((w * w).sum(-1), 1e-12)
         tc = -(pp * w).sum(-1) / w2
-        rem = np.maximum(horizon_s - ts, 0.0)[None, :, None]
+        rem = np.maximum(h - ts[None, :], 0.0)[:, :, None]
         tcl = np.clip(tc, 0.0, rem)
         d = pp + w * tcl[..., None]
         safe = ((tc <= 0.0) | (np.hypot(d[..., 0], d[..., 1]) > cfg.release_factor * radius[None, None, :])).all(-1)
@@ -280,12 +397,16 @@ class VelocityObstacleCDCA:
         return np.where(safe.any(axis=1), ts[first], cfg.resolve_max_s * 1.5)
 
     def needs_action(self, obstacles: list[Obstacle]) -> bool:
-        """Stand-on (Rule 17): keep course and speed unless some active threat requires action now."""
+        """Stand-on (Rule 17): keep course and speed unless some active threat requires action now.
+
+        Action is required by any active give-way encounter, and by a stand-on one whose TCPA is
+        below ``standon_action_tcpa_s`` or whose range is below ``close_quarters_m``.
+        """
         for o in obstacles:
             if not o.active:
                 continue
             if o.encounter in ("crossing_stand_on", "overtaken"):
-                if o.tcpa_s < self.config.standon_action_tcpa_s:
+                if o.tcpa_s < self.config.standon_action_tcpa_s or o.range_m < self.config.close_quarters_m:
                     return True
             else:
                 return True

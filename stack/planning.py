@@ -40,20 +40,151 @@ def segment_clearance_m(grid: OccupancyGrid, clearance_m: np.ndarray, a_m: np.nd
     return float(clearance_m[row, col].min())
 
 
-def segment_free(grid: OccupancyGrid, a_m: np.ndarray, b_m: np.ndarray, step_m: float | None = None) -> bool:
-    """True if no sample of segment a-b (every half cell) is blocked or outside the grid."""
+def segment_free(grid: OccupancyGrid, a_m: np.ndarray, b_m: np.ndarray, step_m: float | None = None,
+                 lateral_m: float = 0.0) -> bool:
+    """True if no sample of segment a-b (every half cell) is blocked or outside the grid.
+
+    With ``lateral_m > 0`` the two lines ``lateral_m`` either side of the segment are checked too
+    (the swept footprint of a ship of half-beam plus margin ``lateral_m``).
+    """
+    a_m = np.asarray(a_m, float)
+    b_m = np.asarray(b_m, float)
     step = step_m or grid.cell_m / 2.0
-    n = max(2, int(math.ceil(float(np.hypot(*(b_m - a_m))) / step)) + 1)
+    d = b_m - a_m
+    length = float(np.hypot(*d))
+    n = max(2, int(math.ceil(length / step)) + 1)
     s = np.linspace(0.0, 1.0, n)
-    return not bool(grid.is_blocked(a_m[0] + s * (b_m[0] - a_m[0]), a_m[1] + s * (b_m[1] - a_m[1])).any())
+    e = a_m[0] + s * d[0]
+    nn = a_m[1] + s * d[1]
+    if lateral_m > 0.0 and length > 0.0:
+        ne, nn_ = d[1] / length * lateral_m, -d[0] / length * lateral_m  # starboard normal x lateral
+        e = np.concatenate((e, e + ne, e - ne))
+        nn = np.concatenate((nn, nn + nn_, nn - nn_))
+    return not bool(grid.is_blocked(e, nn).any())
+
+
+def path_free(grid: OccupancyGrid, path_m: np.ndarray, lateral_m: float = 0.0) -> bool:
+    """True if every leg of the polyline is free (see :func:`segment_free`)."""
+    return all(segment_free(grid, path_m[k], path_m[k + 1], lateral_m=lateral_m) for k in range(len(path_m) - 1))
+
+
+def simplify_polyline(points: np.ndarray, tolerance_m: float) -> np.ndarray:
+    """Douglas-Peucker simplification (Douglas & Peucker 1973), keeping both end points."""
+    pts = np.asarray(points, float)
+    if len(pts) <= 2:
+        return pts.copy()
+    keep = np.zeros(len(pts), bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, len(pts) - 1)]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        a, b = pts[i], pts[j]
+        d = b - a
+        L = float(np.hypot(*d))
+        q = pts[i + 1:j] - a
+        dist = np.hypot(q[:, 0], q[:, 1]) if L < 1e-9 else np.abs(q[:, 0] * d[1] - q[:, 1] * d[0]) / L
+        k = int(np.argmax(dist))
+        if dist[k] > tolerance_m:
+            m = i + 1 + k
+            keep[m] = True
+            stack.append((i, m))
+            stack.append((m, j))
+    return pts[keep]
+
+
+def starboard_lane(grid: OccupancyGrid, path_m: np.ndarray, half_beam_m: float, margin_m: float = 15.0,
+                   narrow_width_m: float = 600.0, lane_fraction: float = 0.5, sample_m: float | None = None,
+                   smooth_points: int = 3) -> tuple[np.ndarray, float]:
+    """Offset a route to the starboard side of narrow channels (COLREG Rule 9(a)).
+
+    Method: the route is resampled every two cells; at each sample the free water across the
+    route is scanned along the starboard normal (every third of a cell, out to ``narrow_width_m``
+    either side) to find the channel edges ``a < 0 < b`` (offsets of the first blocked cell
+    either side). Where both edges are found and ``b - a < narrow_width_m`` the water is a narrow
+    channel or fairway; the lane there is ``lane_fraction`` of the half-width to starboard of the
+    channel's centre (0.5: the middle of the starboard half), capped so the hull keeps
+    ``half_beam_m + margin_m`` from the starboard edge and never moved to port of the centre.
+    Offsets are smoothed with a moving average (``smooth_points`` either side), capped again,
+    applied, simplified (Douglas-Peucker, half the margin, at most 10 m) and the result is verified leg by leg with the
+    hull margin; a lane that fails the check is not used (the original route is returned).
+    Wide water keeps offset 0 (the planner's clearance cost already holds the route off shoals).
+    Returns the lane and the largest starboard offset of the lane from the channel centre (m;
+    0 when the route runs through no narrow channel).
+    """
+    path = np.asarray(path_m, float)
+    if len(path) < 2:
+        return path.copy(), 0.0
+    step = 2.0 * grid.cell_m
+    pts, tang = [], []
+    for k in range(len(path) - 1):
+        a, b = path[k], path[k + 1]
+        d = b - a
+        L = float(np.hypot(*d))
+        if L < 1e-9:
+            continue
+        n = max(1, int(math.ceil(L / step)))
+        s = np.arange(n) / n
+        pts.append(a[None] + s[:, None] * d[None])
+        tang.append(np.repeat((d / L)[None], n, axis=0))
+    if not pts:
+        return path.copy(), 0.0
+    pts_a = np.vstack(pts + [path[-1][None]])
+    tan_a = np.vstack(tang + [tang[-1][-1:]])
+    normal = np.column_stack((tan_a[:, 1], -tan_a[:, 0]))  # starboard normal of a compass course
+    ds = sample_m or grid.cell_m / 3.0
+    offs = np.arange(-narrow_width_m, narrow_width_m + ds / 2, ds)
+    e = pts_a[:, 0:1] + offs[None, :] * normal[:, 0:1]
+    n_ = pts_a[:, 1:2] + offs[None, :] * normal[:, 1:2]
+    blocked = grid.is_blocked(e, n_)  # (P, O)
+    i0 = int(np.argmin(np.abs(offs)))
+    target = np.zeros(len(pts_a))
+    from_centre = 0.0
+    cap = np.full(len(pts_a), np.inf)
+    hull = half_beam_m + margin_m
+    for p in range(len(pts_a)):
+        row = blocked[p]
+        if row[i0]:
+            cap[p] = 0.0
+            continue
+        stb = np.flatnonzero(row[i0:])
+        prt = np.flatnonzero(row[:i0][::-1])
+        if not len(stb) or not len(prt):
+            continue  # open on one side: not a channel
+        b = offs[i0 + stb[0]] - ds / 2.0
+        a = offs[i0 - 1 - prt[0]] + ds / 2.0
+        cap[p] = max(0.0, b - hull)
+        if b - a >= narrow_width_m:
+            continue
+        centre = 0.5 * (a + b)
+        target[p] = max(0.0, min(centre + lane_fraction * 0.5 * (b - a), b - hull))
+        from_centre = max(from_centre, target[p] - centre)
+    if smooth_points > 0 and len(target) > 1:
+        k = 2 * smooth_points + 1
+        padded = np.pad(target, smooth_points, mode="edge")
+        target = np.convolve(padded, np.ones(k) / k, mode="valid")
+    target = np.minimum(target, cap)
+    target[0] = target[-1] = 0.0  # start and goal stay where they are
+    if float(target.max()) < 1.0:
+        return path.copy(), from_centre
+    lane = simplify_polyline(pts_a + target[:, None] * normal, min(10.0, 0.5 * margin_m))
+    if not path_free(grid, lane, lateral_m=half_beam_m):
+        return path.copy(), 0.0
+    return lane, from_centre
 
 
 class GlobalPlanner:
     """Feasible shortest route on an :class:`OccupancyGrid` (or a straight line in open sea)."""
 
     def __init__(self, grid: OccupancyGrid | None, max_cells: int = 300, clearance_weight: float = 2.0,
-                 clearance_scale_m: float = 300.0) -> None:
+                 clearance_scale_m: float = 300.0, half_beam_m: float | None = None, lane_margin_m: float = 15.0,
+                 narrow_width_m: float = 600.0) -> None:
         self.grid = grid
+        self.half_beam_m = half_beam_m  # None: no starboard lane in narrow channels
+        self.lane_margin_m = lane_margin_m
+        self.narrow_width_m = narrow_width_m
+        self.lane_offset_m = 0.0  # largest starboard offset of the last plan's lane from a channel centre
         self.max_cells = max_cells
         self.clearance_weight = clearance_weight
         self.clearance_scale_m = clearance_scale_m
@@ -64,7 +195,19 @@ class GlobalPlanner:
 
     # ------------------------------------------------------------------------------------------
     def plan(self, start_m: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
-        """Waypoints (P, 2) from start to goal; raises ValueError if no route exists."""
+        """Waypoints (P, 2) from start to goal; raises ValueError if no route exists.
+
+        With ``half_beam_m`` set, the route is moved to the starboard side of narrow channels
+        (:func:`starboard_lane`, COLREG Rule 9).
+        """
+        path = self._plan(start_m, goal_m)
+        self.lane_offset_m = 0.0
+        if self.grid is not None and self.half_beam_m is not None:
+            path, self.lane_offset_m = starboard_lane(self.grid, path, self.half_beam_m, self.lane_margin_m,
+                                                      self.narrow_width_m)
+        return path
+
+    def _plan(self, start_m: np.ndarray, goal_m: np.ndarray) -> np.ndarray:
         start = np.asarray(start_m, float)
         goal = np.asarray(goal_m, float)
         grid = self.grid
@@ -169,7 +312,9 @@ class GlobalPlanner:
             min_orig = leg[i]
             while j + 1 < n:
                 min_orig_next = min(min_orig, leg[j])
-                need = min(target, min_orig_next)
+                # one cell of tolerance: a straight leg down a channel dips below the clearance of
+                # the staircase of cell centres it replaces by up to a cell
+                need = min(target, min_orig_next) - grid.cell_m
                 if segment_clearance_m(grid, clr, pts[i], pts[j + 1]) >= need - 1e-9 and \
                         segment_free(grid, pts[i], pts[j + 1]):
                     j += 1
