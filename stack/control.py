@@ -34,7 +34,14 @@ class HeadingAutopilotConfig:
     wn_rps: float = 0.10  # closed-loop natural frequency
     zeta: float = 1.0
     max_rudder_rad: float = math.radians(10.0)
-    max_ref_rate_rps: float = math.radians(0.45)  # reference-model turn-rate limit
+    # reference-model turn-rate limit, scheduled by speed: r_max = u / ref_turn_radius_m, i.e. the
+    # reference turns on a fixed radius a margin above the S175's steady turning radius at full
+    # (10 deg) rudder (660-750 m at 4-10 m/s, measured on pytest_mass.vessels.S175), so the
+    # autopilot keeps rudder in reserve for damping; clamped to [min_ref_rate_rps, max_ref_rate_rps]
+    ref_turn_radius_m: float = 820.0
+    full_rudder_rad: float = math.radians(10.0)  # rudder angle the radius above is for
+    max_ref_rate_rps: float = math.radians(1.0)
+    min_ref_rate_rps: float = math.radians(0.15)
     ref_time_constant_s: float = 12.0
     integral_zone_rad: float = math.radians(8.0)  # integrate only near the reference
     feedforward: bool = True
@@ -57,6 +64,17 @@ class HeadingAutopilot:
         self.z = 0.0
         self.initialised = True
 
+    def turn_rate_limit(self, speed_mps: float) -> float:
+        """Reference turn-rate limit (rad/s) at ``speed_mps``: ``u / R_ref``, clamped.
+
+        ``R_ref`` grows as ``full_rudder / max_rudder`` when the rudder limit is below the angle
+        the radius was measured for (a smaller rudder turns the ship on a wider circle).
+        """
+        c = self.config
+        R = c.ref_turn_radius_m * max(1.0, c.full_rudder_rad / c.max_rudder_rad)
+        r = max(speed_mps, 0.0) / R
+        return c.min_ref_rate_rps if r < c.min_ref_rate_rps else (c.max_ref_rate_rps if r > c.max_ref_rate_rps else r)
+
     def update(self, psi_d_rad: float, psi_rad: float, r_rps: float, speed_mps: float, dt_s: float) -> float:
         """Rudder command (rad, starboard positive) to bring the heading to ``psi_d_rad``."""
         c = self.config
@@ -64,7 +82,7 @@ class HeadingAutopilot:
             self.reset(psi_rad)
         # reference model: first order, turn-rate limited
         rr = _wrap(psi_d_rad - self.psi_ref) / c.ref_time_constant_s
-        lim = c.max_ref_rate_rps
+        lim = self.turn_rate_limit(speed_mps)
         rr = lim if rr > lim else (-lim if rr < -lim else rr)
         self.r_ref = rr
         self.psi_ref = (self.psi_ref + rr * dt_s) % TWO_PI

@@ -36,10 +36,8 @@ EARLY_S = 60.0  # "start of the encounter": detections in the first minute
 def detection_error_m(res) -> np.ndarray:
     """Position error of every target detection in the first EARLY_S seconds (m)."""
     tr = res.trace
-    keep = (tr.det_truth_index >= 0) & (tr.det_t_s <= EARLY_S)
-    idx = np.searchsorted(tr.t_s, tr.det_t_s[keep] - 1e-9)
-    truth = tr.target_position_m[tr.det_truth_index[keep], idx]
-    return np.linalg.norm(tr.det_position_m[keep] - truth, axis=1)
+    early = tr.det_t_s[tr.det_truth_index >= 0] <= EARLY_S
+    return np.linalg.norm(detection_errors_en(res)[early], axis=1)
 
 
 def trigger_times(res) -> str:
@@ -70,38 +68,58 @@ def study_table(title: str, labels, runs, ref) -> list[str]:
     return out + [""]
 
 
+def detection_errors_en(res) -> np.ndarray:
+    """(D, 2) east/north error of every target detection of the run against the true target position."""
+    tr = res.trace
+    keep = tr.det_truth_index >= 0
+    idx = np.searchsorted(tr.t_s, tr.det_t_s[keep] - 1e-9)
+    return tr.det_position_m[keep] - tr.target_position_m[tr.det_truth_index[keep], idx]
+
+
 def plot(runs, labels, path: Path, title: str) -> None:
+    """Top row: true tracks, CA-active segment and sea clutter. Bottom row: the radar noise cloud, i.e.
+    every target detection's position error against truth, with the study's +-60 m for scale."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(runs), figsize=(5 * len(runs), 5.2), sharex=True, sharey=True)
-    for ax, res, lab in zip(axes, runs, labels, strict=True):
+    fig, axes = plt.subplots(2, len(runs), figsize=(5 * len(runs), 10), squeeze=False,
+                             gridspec_kw={"height_ratios": [1.3, 1.0]})
+    for j, (res, lab) in enumerate(zip(runs, labels, strict=True)):
         tr = res.trace
-        det = tr.det_truth_index >= 0
-        ax.scatter(tr.det_position_m[det, 0], tr.det_position_m[det, 1], s=2, c="tab:orange", alpha=0.4,
-                   label="radar detections")
+        ax = axes[0, j]
         clutter = tr.det_truth_index < 0
-        if clutter.any():
-            ax.scatter(tr.det_position_m[clutter, 0], tr.det_position_m[clutter, 1], s=2, c="grey", alpha=0.3,
-                       label="clutter")
+        ax.scatter(tr.det_position_m[clutter, 0], tr.det_position_m[clutter, 1], s=1, c="grey", alpha=0.15,
+                   label="sea clutter")
         ax.plot(tr.own_position_m[:, 0], tr.own_position_m[:, 1], "b-", lw=1.5, label="own ship")
+        on = tr.ca_active
+        ax.plot(tr.own_position_m[on, 0], tr.own_position_m[on, 1], "g.", ms=1, label="CA active")
         for k, tid in enumerate(tr.target_ids):
             ax.plot(tr.target_position_m[k, :, 0], tr.target_position_m[k, :, 1], "r--", lw=1)
             ax.annotate(tid, tr.target_position_m[k, 0], color="r")
-        on = tr.ca_active
-        ax.plot(tr.own_position_m[on, 0], tr.own_position_m[on, 1], "g.", ms=1, label="CA active")
         ax.set_title(f"{lab}: MPD V1 {res.pis['mpd_m.V1']:.0f} m, V2 {res.pis['mpd_m.V2']:.0f} m")
         ax.set_aspect("equal")
         ax.set_xlabel("east (m)")
         ax.grid(alpha=0.3)
-    axes[0].set_ylabel("north (m)")
-    axes[0].legend(loc="lower left", fontsize=7)
+        err = detection_errors_en(res)
+        bx = axes[1, j]
+        bx.scatter(err[:, 0], err[:, 1], s=3, c="tab:orange", alpha=0.5)
+        bx.add_patch(plt.Rectangle((-60, -60), 120, 120, fill=False, ls=":", ec="k"))
+        rms = float(np.sqrt(np.mean(np.sum(err**2, axis=1)))) if len(err) else float("nan")
+        bx.set_title(f"radar noise cloud: {len(err)} target detections, RMS {rms:.1f} m")
+        bx.set_xlim(-100, 100)
+        bx.set_ylim(-100, 100)
+        bx.set_aspect("equal")
+        bx.set_xlabel("east error (m)")
+        bx.grid(alpha=0.3)
+    axes[0, 0].set_ylabel("north (m)")
+    axes[1, 0].set_ylabel("north error (m); dotted: the study's +-60 m")
+    axes[0, 0].legend(loc="lower left", fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
