@@ -116,7 +116,7 @@ def run(scenario: Scenario | str | Path | Mapping[str, Any], *, weather: str | W
     and the item id, exactly as the pytest plugin does. ``rrd_path``: write a Rerun recording there.
     ``stack``: the stack under test (default the baseline).
     """
-    from .runner import simulate
+    from .runner import RunCrashed, simulate
 
     sc = load_scenario(scenario)
     w, rp = _weather(weather, sc), _radar(radar, sc)
@@ -125,13 +125,30 @@ def run(scenario: Scenario | str | Path | Mapping[str, Any], *, weather: str | W
         seed = derive_seed(sc.seed if base_seed is None else base_seed, item_id)
     stack_obj = load_stack(stack)
     t0 = time.perf_counter()
-    trace = simulate(sc, w, rp, seed, stack_obj)
-    pis = compute_pis(trace, goal_m=sc.own_ship.goal_m, goal_radius_m=sc.own_ship.goal_radius_m)
-    verdicts = evaluate(list(sc.thresholds), pis)
-    result = RunResult(scenario=sc, item_id=item_id, weather=w, radar=rp, seed=seed, trace=trace, pis=pis,
-                       verdicts=verdicts, wall_time_s=time.perf_counter() - t0)
+    try:
+        trace = simulate(sc, w, rp, seed, stack_obj)
+    except RunCrashed as crash:
+        # record what ran, then re-raise the original error with a note naming the recording
+        cause = crash.__cause__ or crash
+        if rrd_path is not None:
+            partial = _judge(sc, item_id, w, rp, seed, crash.trace, time.perf_counter() - t0)
+            path = _record(partial, rrd_path)
+            cause.add_note(f"pytest-mass: {crash}; the recording up to the crash: {path}")
+        raise cause from None
+    result = _judge(sc, item_id, w, rp, seed, trace, time.perf_counter() - t0)
     if rrd_path is not None:
-        from .recording import record_result
-
-        result.rrd_path = record_result(result, Path(rrd_path))
+        result.rrd_path = _record(result, rrd_path)
     return result
+
+
+def _judge(sc: Scenario, item_id: str, w: Weather, rp: RadarProfile, seed: int, trace: Trace,
+           wall_time_s: float) -> RunResult:
+    pis = compute_pis(trace, goal_m=sc.own_ship.goal_m, goal_radius_m=sc.own_ship.goal_radius_m)
+    return RunResult(scenario=sc, item_id=item_id, weather=w, radar=rp, seed=seed, trace=trace, pis=pis,
+                     verdicts=evaluate(list(sc.thresholds), pis), wall_time_s=wall_time_s)
+
+
+def _record(result: RunResult, rrd_path: str | Path) -> Path:
+    from .recording import record_result
+
+    return record_result(result, Path(rrd_path))

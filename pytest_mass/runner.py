@@ -27,6 +27,15 @@ from .vessels import S175, S175_PARTICULARS, ScriptedTarget
 from .weather import Weather
 
 
+class RunCrashed(Exception):
+    """The closed loop raised at ``t_s``; ``trace`` holds every step up to the crash."""
+
+    def __init__(self, trace: Trace, t_s: float) -> None:
+        super().__init__(f"the run crashed at t = {t_s:.1f} s")
+        self.trace = trace
+        self.t_s = t_s
+
+
 def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, seed: int, stack: Stack) -> Trace:
     """Run one scenario in closed loop with ``stack`` and return its trace."""
     env_ss, radar_ss, sens_ss = np.random.SeedSequence(seed).spawn(3)
@@ -79,50 +88,58 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
     goal_r2 = own.goal_radius_m**2
 
     n = n_max
-    for i in range(n_max):
-        t = i * dt
-        pos = ship.position_m
-        e, nn = float(pos[0]), float(pos[1])
-        own_pos[i] = pos
-        hdg[i] = h = ship.heading_rad
-        sog[i] = s = ship.sog_mps
-        u[i] = ship.u_mps
-        r[i] = ship.yaw_rate_rps
-        roll[i] = ship.roll_rad
-        rud[i] = ship.rudder_rad
-        rpm[i] = ship.shaft_rpm
-        depth[i] = d = chart.depth_at(e, nn)
-        reading = sensors.read(t, pos, h, s, ship.cog_rad, r[i], u[i], rud[i], rpm[i])
-        gnss_pos[i] = reading.position_m
-        detections = None
-        if radar.scan_due(t):
-            scan = radar.scan(t, pos, h, np.array([s * math.sin(ship.cog_rad), s * math.cos(ship.cog_rad)]),
-                              tgt_pos[:, i], tgt_hdg[:, i], tgt_vel[:, i], tgt_len, tgt_beam)
-            detections = scan.detections
-            scans.append(scan)
-        cmd = stack.step(Observation(t, reading, detections))
-        tel = stack.telemetry()
-        rud_cmd[i] = cmd.rudder_rad
-        rpm_cmd[i] = cmd.shaft_rpm
-        des_hdg[i] = tel.desired_heading_rad
-        des_spd[i] = tel.desired_speed_mps
-        ca[i] = tel.ca_active
-        stack_pos[i] = tel.own_position_m
-        if tel.tracks_updated:
-            for trk in tel.tracks:
-                trk_rows.append((t, trk.track_id, trk.position_m, trk.velocity_mps, trk.covariance, trk.confirmed,
-                                 trk.tcpa_s, trk.dcpa_m, trk.encounter))
-        if tel.global_path_m is not last_global:
-            last_global = tel.global_path_m
-            tr.global_paths.append((t, np.array(last_global, float).reshape(-1, 2)))
-        if tel.reroute_m is not last_reroute:
-            last_reroute = tel.reroute_m
-            tr.reroutes.append((t, np.array(last_reroute, float).reshape(-1, 2)))
-        if (e - goal[0]) ** 2 + (nn - goal[1]) ** 2 <= goal_r2:
-            n = i + 1
-            break
-        ship.step(cmd.rudder_rad, cmd.shaft_rpm, t, d)
+    i = 0
+    try:
+        for i in range(n_max):
+            t = i * dt
+            pos = ship.position_m
+            e, nn = float(pos[0]), float(pos[1])
+            own_pos[i] = pos
+            hdg[i] = h = ship.heading_rad
+            sog[i] = s = ship.sog_mps
+            u[i] = ship.u_mps
+            r[i] = ship.yaw_rate_rps
+            roll[i] = ship.roll_rad
+            rud[i] = ship.rudder_rad
+            rpm[i] = ship.shaft_rpm
+            depth[i] = d = chart.depth_at(e, nn)
+            reading = sensors.read(t, pos, h, s, ship.cog_rad, r[i], u[i], rud[i], rpm[i])
+            gnss_pos[i] = reading.position_m
+            detections = None
+            if radar.scan_due(t):
+                scan = radar.scan(t, pos, h, np.array([s * math.sin(ship.cog_rad), s * math.cos(ship.cog_rad)]),
+                                  tgt_pos[:, i], tgt_hdg[:, i], tgt_vel[:, i], tgt_len, tgt_beam)
+                detections = scan.detections
+                scans.append(scan)
+            cmd = stack.step(Observation(t, reading, detections))
+            tel = stack.telemetry()
+            rud_cmd[i] = cmd.rudder_rad
+            rpm_cmd[i] = cmd.shaft_rpm
+            des_hdg[i] = tel.desired_heading_rad
+            des_spd[i] = tel.desired_speed_mps
+            ca[i] = tel.ca_active
+            stack_pos[i] = tel.own_position_m
+            if tel.tracks_updated:
+                for trk in tel.tracks:
+                    trk_rows.append((t, trk.track_id, trk.position_m, trk.velocity_mps, trk.covariance, trk.confirmed,
+                                     trk.tcpa_s, trk.dcpa_m, trk.encounter))
+            if tel.global_path_m is not last_global:
+                last_global = tel.global_path_m
+                tr.global_paths.append((t, np.array(last_global, float).reshape(-1, 2)))
+            if tel.reroute_m is not last_reroute:
+                last_reroute = tel.reroute_m
+                tr.reroutes.append((t, np.array(last_reroute, float).reshape(-1, 2)))
+            if (e - goal[0]) ** 2 + (nn - goal[1]) ** 2 <= goal_r2:
+                n = i + 1
+                break
+            ship.step(cmd.rudder_rad, cmd.shaft_rpm, t, d)
+    except Exception as exc:  # a crash (in the stack under test or the world) keeps what ran
+        raise RunCrashed(_finish(tr, i + 1, draft, scans, trk_rows), i * dt) from exc
+    return _finish(tr, n, draft, scans, trk_rows)
 
+
+def _finish(tr: Trace, n: int, draft: float, scans: list[RadarScan], trk_rows: list[tuple]) -> Trace:
+    """Cut the trace to the ``n`` steps that ran and add the detections and track samples."""
     tr.ukc_m[:] = tr.depth_m - draft
     tr = tr.cut(n)
     _add_detections(tr, scans)

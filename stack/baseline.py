@@ -47,7 +47,6 @@ class BaselineConfig:
     route_near_m: float = 40.0  # within this of the route, following it is known to be shoal-free
     approach_distance_m: float = 1500.0  # final approach: steer for the goal itself inside this range
     approach_speed_factor: float = 0.5  # slow to this x cruise when the goal is inside the turning circle
-    turn_rate_rps: float = math.radians(0.45)  # autopilot reference turn rate (HeadingAutopilotConfig)
     turn_radius_min_m: float = 750.0  # S175 steady turning radius at 10 deg rudder, low speed
     reach_margin: float = 1.1  # the goal is reachable when it lies this x R outside the turning circle
     lane_lookahead_m: float = 400.0  # ILOS lookahead on a route with a channel lane (tighter tracking)
@@ -212,9 +211,9 @@ class BaselineStack:
         return self.crab_rad
 
     def turning_radius_m(self, speed_mps: float) -> float:
-        """Radius the ship turns on under the autopilot: the reference-rate limit or the rudder limit."""
-        cfg = self.config
-        return max(speed_mps / cfg.turn_rate_rps, cfg.turn_radius_min_m)
+        """Radius the ship turns on under the autopilot: its speed-scheduled reference-rate limit or the rudder limit."""
+        u = max(speed_mps, 0.0)
+        return max(u / self.autopilot.turn_rate_limit(u), self.config.turn_radius_min_m)
 
     def _goal_approach(self, psi_d: float, u_d: float) -> tuple[float, float, bool]:
         """Final approach to the goal without orbiting it; returns (angle, speed, angle is a heading).

@@ -35,13 +35,14 @@ class HeadingAutopilotConfig:
     zeta: float = 1.0
     max_rudder_rad: float = math.radians(10.0)
     # reference-model turn-rate limit, scheduled by speed: r_max = u / ref_turn_radius_m, i.e. the
-    # reference turns on a fixed radius a margin above the S175's steady turning radius at full
-    # (10 deg) rudder (660-750 m at 4-10 m/s, measured on pytest_mass.vessels.S175), so the
-    # autopilot keeps rudder in reserve for damping; clamped to [min_ref_rate_rps, max_ref_rate_rps]
-    ref_turn_radius_m: float = 820.0
+    # reference turns on the S175's steady turning radius at full (10 deg) rudder (660-750 m at
+    # 4-10 m/s entry speed, measured on pytest_mass.vessels.S175; the speed falls ~20 % in the
+    # turn and the limit follows it), clamped to [min_ref_rate_rps, max_ref_rate_rps]; at low
+    # speed the floor exceeds what the rudder gives and the ship turns at full rudder
+    ref_turn_radius_m: float = 750.0
     full_rudder_rad: float = math.radians(10.0)  # rudder angle the radius above is for
     max_ref_rate_rps: float = math.radians(1.0)
-    min_ref_rate_rps: float = math.radians(0.15)
+    min_ref_rate_rps: float = math.radians(0.45)  # below ~6 m/s: the rudder limit governs
     ref_time_constant_s: float = 12.0
     integral_zone_rad: float = math.radians(8.0)  # integrate only near the reference
     feedforward: bool = True
