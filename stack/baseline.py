@@ -46,7 +46,8 @@ class BaselineConfig:
     narrow_width_m: float = 600.0  # water narrower than this across the route is a narrow channel (Rule 9)
     route_near_m: float = 40.0  # within this of the route, following it is known to be shoal-free
     approach_distance_m: float = 1500.0  # final approach: steer for the goal itself inside this range
-    approach_speed_factor: float = 0.5  # slow to this x cruise when the goal is inside the turning circle
+    approach_speed_factor: float = 1.0  # x cruise when the goal is inside the turning circle (1: no slowing; the
+    # S175 turns on 660-750 m at full rudder at any speed, so slowing only lengthens the loop)
     turn_radius_min_m: float = 750.0  # S175 steady turning radius at 10 deg rudder, low speed
     reach_margin: float = 1.1  # the goal is reachable when it lies this x R outside the turning circle
     lane_lookahead_m: float = 400.0  # ILOS lookahead on a route with a channel lane (tighter tracking)
@@ -225,8 +226,8 @@ class BaselineStack:
         turning-circle test (the geometry of Dubins paths, Dubins 1957): with radius
         ``R = max(u / r_ref, R_min)`` the circle on the goal's side has its centre ``R`` abeam;
         a goal inside that circle cannot be reached by turning (the ship would orbit it). Then
-        the ship slows to ``approach_speed_factor`` x cruise (at least the steerage speed; the
-        radius shrinks to the rudder limit, ~750 m for the S175) and holds its heading until the
+        the ship goes at ``approach_speed_factor`` x cruise (1.0: the full-rudder radius, ~750 m
+        for the S175, hardly changes with speed) and holds its heading until the
         goal lies ``reach_margin`` x R outside the circle, then turns in. Hysteresis: once turning
         in, the hold resumes only if the goal falls inside 0.8 R.
         """

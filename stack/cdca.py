@@ -15,8 +15,9 @@ Candidate (course, speed) pairs around the route course are scored with
         + w_port max(0, -dchi) + w_side [wrong passing side] + w_risk sum (1 - margin/R_comfort)+
 
 (``T_res``: how long the candidate must be held before resuming the route is safe, found by
-checking the route velocity on a time grid; it stops the planner from running parallel to a
-threat for ever, a classic failure of plain VO cost functions)
+checking the route velocity on a time grid, in a compiled (numba) kernel that stops at the first
+safe time per candidate; it stops the planner from running parallel to a threat for ever, a
+classic failure of plain VO cost functions)
 
 where the COLREG terms apply to tracks whose encounter requires action (head-on, Rule 14, and
 give-way crossing, Rule 15: starboard alteration, pass the target on the own port side / astern of
@@ -26,8 +27,8 @@ Static obstacles (hard constraint, never traded against the VO cost): each candi
 path* is checked against the occupancy grid over the static horizon: the ship holds its current
 course for the rudder delay, turns towards the candidate course on a circle of radius
 ``max(u / turn_rate, turn_radius_min)`` (the S175 steady turning radius at 10 deg rudder is
-650-750 m, its tactical diameter 1.36-1.57 km; the autopilot's 0.45 deg/s reference rate makes it
-1.27 km at 10 m/s), then runs straight; the centre line and both lines at half-beam + margin
+650-750 m, its tactical diameter 1.36-1.57 km; the autopilot's speed-scheduled reference rate
+turns it on ~750 m, so the 0.4 deg/s default here, 1.43 km at 10 m/s, is conservative), then runs straight; the centre line and both lines at half-beam + margin
 to either side are sampled every half cell. On a chart the baseline may declare *following the
 route* feasible (the route, a starboard lane in channels, is checked with the hull margin when
 planned); the route-course candidates then stand for "follow the route at this speed" and are
@@ -49,6 +50,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from pytest_mass.interfaces import OccupancyGrid
 
@@ -192,6 +194,47 @@ def swept_path(own_m: tuple[float, float], course0_rad: float, courses_rad: np.n
     return e, n, np.broadcast_to(chi, e.shape)
 
 
+@njit(cache=True)
+def _resolve_kernel(p_rel, v_t, r2_release, v_cand, rp_e, rp_n, speed, horizon, ts, never):  # pragma: no cover - jit
+    """Numba kernel of :meth:`VelocityObstacleCDCA._resolve_time`: per candidate, the first grid time
+    at which resuming the route is safe (early exit), else ``never``."""
+    C, M, K = v_cand.shape[0], p_rel.shape[0], ts.shape[0]
+    out = np.empty(C)
+    for c in range(C):
+        vce, vcn = v_cand[c, 0], v_cand[c, 1]
+        out[c] = never
+        for k in range(K):
+            t = ts[k]
+            re = rp_e - vce * t  # own -> route point after holding the candidate for t
+            rn = rp_n - vcn * t
+            dist = math.sqrt(re * re + rn * rn)
+            f = speed / (dist if dist > 1e-6 else 1e-6)
+            vre, vrn = re * f, rn * f
+            rem = horizon[c] - t
+            if rem < 0.0:
+                rem = 0.0
+            ok = True
+            for m in range(M):
+                we = v_t[m, 0] - vre
+                wn = v_t[m, 1] - vrn
+                pe = p_rel[m, 0] + (v_t[m, 0] - vce) * t
+                pn = p_rel[m, 1] + (v_t[m, 1] - vcn) * t
+                w2 = we * we + wn * wn
+                tc = -(pe * we + pn * wn) / (w2 if w2 > 1e-12 else 1e-12)
+                if tc <= 0.0:
+                    continue
+                tcl = tc if tc < rem else rem
+                de = pe + we * tcl
+                dn = pn + wn * tcl
+                if not de * de + dn * dn > r2_release[m]:
+                    ok = False
+                    break
+            if ok:
+                out[c] = t
+                break
+    return out
+
+
 @dataclass(slots=True)
 class Decision:
     course_rad: float
@@ -218,6 +261,7 @@ class VelocityObstacleCDCA:
         self._dchi = np.repeat(offs, len(self._factors))
         self._factor = np.tile(self._factors, len(offs))
         self._route_cand = np.abs(self._dchi) < 1e-9
+        self._resolve_ts = np.arange(0.0, cfg.resolve_max_s + 1e-9, cfg.resolve_step_s)
 
     def reset(self) -> None:
         self.prev_course_rad = None
@@ -379,22 +423,13 @@ class VelocityObstacleCDCA:
         (TCPA <= 0) or its DCPA (within the remaining horizon) exceeds ``release_factor * R``.
         """
         cfg = self.config
-        ts = np.arange(0.0, cfg.resolve_max_s + 1e-9, cfg.resolve_step_s)  # (K,)
-        h = np.broadcast_to(np.asarray(horizon_s, float).reshape(-1, 1), (len(v_cand), 1))
-        own = v_cand[:, None, :] * ts[None, :, None]  # (C, K, 2) relative to the current position
-        to_rp = np.asarray(route_point_m, float)[None, None, :] - np.asarray(own_m, float) - own
-        dist = np.hypot(to_rp[..., 0], to_rp[..., 1])
-        v_r = to_rp * (speed_mps / np.maximum(dist, 1e-6))[..., None]  # (C, K, 2)
-        pp = p_rel[None, None, :, :] + (v_t[None, None, :, :] - v_cand[:, None, None, :]) * ts[None, :, None, None]
-        w = v_t[None, None, :, :] - v_r[:, :, None, :]  # (C, K, M, 2)
-        w2 = np.maximum((w * w).sum(-1), 1e-12)
-        tc = -(pp * w).sum(-1) / w2
-        rem = np.maximum(h - ts[None, :], 0.0)[:, :, None]
-        tcl = np.clip(tc, 0.0, rem)
-        d = pp + w * tcl[..., None]
-        safe = ((tc <= 0.0) | (np.hypot(d[..., 0], d[..., 1]) > cfg.release_factor * radius[None, None, :])).all(-1)
-        first = np.argmax(safe, axis=1)
-        return np.where(safe.any(axis=1), ts[first], cfg.resolve_max_s * 1.5)
+        C = len(v_cand)
+        h = np.ascontiguousarray(np.broadcast_to(np.asarray(horizon_s, float).reshape(-1), (C,)))
+        r_rel = cfg.release_factor * np.asarray(radius, float)
+        return _resolve_kernel(np.ascontiguousarray(p_rel, float), np.ascontiguousarray(v_t, float), r_rel * r_rel,
+                               np.ascontiguousarray(v_cand, float),
+                               float(route_point_m[0]) - float(own_m[0]), float(route_point_m[1]) - float(own_m[1]),
+                               float(speed_mps), h, self._resolve_ts, cfg.resolve_max_s * 1.5)
 
     def needs_action(self, obstacles: list[Obstacle]) -> bool:
         """Stand-on (Rule 17): keep course and speed unless some active threat requires action now.

@@ -4,8 +4,9 @@ Heading: PID on the heading error with yaw-rate damping, designed by pole placem
 first-order Nomoto model ``T r' + r = K delta`` (Fossen 2021, *Handbook of Marine Craft
 Hydrodynamics and Motion Control*, 2nd ed., 15.2: ``Kp = T wn^2 / K``, ``Kd = (2 zeta wn T - 1)/K``,
 ``Ki = wn Kp / 10``), with the Nomoto parameters scheduled with speed (``K ~ U/L``, ``T ~ L/U``),
-a rate-limited heading reference model (the S175 cannot turn faster than about 0.5 deg/s with
-its +-10 deg rudder, so a raw step would only saturate the rudder and overshoot), yaw-rate and
+a rate-limited heading reference model whose limit is scheduled by speed, ``u / R`` with ``R``
+the S175's full-rudder turning radius (~750 m; 0.68 deg/s at 10 m/s, 0.3 deg/s at 5 m/s; a raw
+step would only saturate the rudder and overshoot), yaw-rate and
 steady-turn feed-forward, rudder saturation and conditional-integration anti-windup.
 
 Speed: shaft-speed feed-forward from a speed -> rpm map of the ship plus a PI on the speed-log

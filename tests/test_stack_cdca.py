@@ -116,3 +116,30 @@ def test_vo_safety_chosen_velocity_is_outside_every_vo_when_a_free_one_exists(ta
     tau = np.array([min(delay(dec.course_rad, dec.speed_mps), horizon)])
     inside = in_velocity_obstacle(p, vt, np.full(len(p), radius), v, horizon, v_now, tau)[0]
     assert inside == (not dec.free)
+
+
+def _resolve_time_reference(cfg, p_rel, v_t, radius, v_cand, own_m, route_point_m, speed_mps, horizon_s):
+    """Plain NumPy (candidates x times x tracks) form of the resolve time, for the kernel's test."""
+    ts = np.arange(0.0, cfg.resolve_max_s + 1e-9, cfg.resolve_step_s)
+    h = np.broadcast_to(np.asarray(horizon_s, float).reshape(-1, 1), (len(v_cand), 1))
+    to_rp = np.asarray(route_point_m, float) - np.asarray(own_m, float) - v_cand[:, None, :] * ts[None, :, None]
+    v_r = to_rp * (speed_mps / np.maximum(np.hypot(to_rp[..., 0], to_rp[..., 1]), 1e-6))[..., None]
+    pp = p_rel[None, None] + (v_t[None, None] - v_cand[:, None, None, :]) * ts[None, :, None, None]
+    w = v_t[None, None] - v_r[:, :, None, :]
+    tc = -(pp * w).sum(-1) / np.maximum((w * w).sum(-1), 1e-12)
+    d = pp + w * np.clip(tc, 0.0, np.maximum(h - ts[None, :], 0.0)[:, :, None])[..., None]
+    safe = ((tc <= 0.0) | (np.hypot(d[..., 0], d[..., 1]) > cfg.release_factor * radius)).all(-1)
+    return np.where(safe.any(axis=1), ts[np.argmax(safe, axis=1)], cfg.resolve_max_s * 1.5)
+
+
+def test_resolve_time_kernel_matches_the_array_form():
+    cdca = VelocityObstacleCDCA()
+    rng = np.random.default_rng(7)
+    for it in range(60):
+        m = int(rng.integers(1, 4))
+        args = (rng.uniform(-4000, 4000, (m, 2)), rng.uniform(-10, 10, (m, 2)), rng.uniform(800, 1000, m),
+                rng.uniform(-10, 10, (183, 2)), tuple(rng.uniform(-1000, 1000, 2)), tuple(rng.uniform(-8000, 8000, 2)),
+                10.0, rng.uniform(100, 900, 183) if it % 2 else 900.0)
+        got = cdca._resolve_time(*args)
+        want = _resolve_time_reference(cdca.config, *args)
+        assert np.array_equal(got, want)
