@@ -148,8 +148,14 @@ def test_fewer_than_two_targets(sc):
 
 
 def test_shrunk_failure_is_written_as_a_collectable_scenario(pytester):
+    import pytest_mass.strategies as S
+
     pytester.makepyfile(test_shrink=SHRINK_TEST)
-    res = pytester.runpytest("-p", "no:cacheprovider", "test_shrink.py")
+    original = S.write_scenario
+    try:  # the in-process inner test patches the module; never let that leak into later tests
+        res = pytester.runpytest("-p", "no:cacheprovider", "test_shrink.py")
+    finally:
+        S.write_scenario = original
     res.assert_outcomes(failed=1)
     out = res.stdout.str()
     path = pytester.path / "failures" / "test_shrink__test_fewer_than_two_targets.yaml"
