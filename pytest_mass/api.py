@@ -97,14 +97,6 @@ class RunResult:
                 "wall_time_s": round(self.wall_time_s, 4), "rrd": str(self.rrd_path) if self.rrd_path else None}
 
 
-def _weather(ref: str | Weather | None, sc: Scenario) -> Weather:
-    return sc.profile("weather", ref)
-
-
-def _radar(ref: str | RadarProfile | None, sc: Scenario) -> RadarProfile:
-    return sc.profile("radar", ref)
-
-
 def run(scenario: Scenario | str | Path | Mapping[str, Any], *, weather: str | Weather | None = None,
         radar: str | RadarProfile | None = None, seed: int | None = None, rrd_path: str | Path | None = None,
         stack: str | type | Stack | None = None, item_id: str | None = None,
@@ -119,7 +111,7 @@ def run(scenario: Scenario | str | Path | Mapping[str, Any], *, weather: str | W
     from .runner import RunCrashed, simulate
 
     sc = load_scenario(scenario)
-    w, rp = _weather(weather, sc), _radar(radar, sc)
+    w, rp = sc.profile("weather", weather), sc.profile("radar", radar)
     item_id = item_id or item_id_for(sc.name, w.name, rp.name)
     if seed is None:
         seed = derive_seed(sc.seed if base_seed is None else base_seed, item_id)

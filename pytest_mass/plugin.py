@@ -140,11 +140,9 @@ class ScenarioFile(pytest.File):
         profiles = self.config.stash[_PROFILES]
         weathers = profiles["weather"] or [None]
         radars = profiles["radar"] or [None]
-        from .api import _radar, _weather
-
         for w in weathers:
             for r in radars:
-                wp, rp = _weather(w, sc), _radar(r, sc)
+                wp, rp = sc.profile("weather", w), sc.profile("radar", r)
                 item = ScenarioItem.from_parent(self, name=f"{sc.name}[{wp.name}-{rp.name}]",
                                                 scenario=sc, weather=wp, radar=rp)
                 item.add_marker("mass")

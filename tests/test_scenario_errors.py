@@ -131,9 +131,7 @@ def test_profile_path_resolves_relative_to_scenario(tmp_path):
     (tmp_path / "profiles" / "mine.yaml").write_text("name: mine\nrain_severity: 3\n", encoding="utf-8")
     path = _write(tmp_path, _replace("port: open_sea", "port: open_sea\nweather: profiles/mine.yaml"))
     sc = load_scenario(path)
-    from pytest_mass.api import _weather
-
-    assert _weather(None, sc).name == "mine"
+    assert sc.profile("weather").name == "mine"
 
 
 def test_mapping_input_and_error_without_file():
