@@ -103,11 +103,12 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
             rud[i] = ship.rudder_rad
             rpm[i] = ship.shaft_rpm
             depth[i] = d = chart.depth_at(e, nn)
-            reading = sensors.read(t, pos, h, s, ship.cog_rad, r[i], u[i], rud[i], rpm[i])
+            cog = ship.cog_rad
+            reading = sensors.read(t, pos, h, s, cog, r[i], u[i], rud[i], rpm[i])
             gnss_pos[i] = reading.position_m
             detections = None
             if radar.scan_due(t):
-                scan = radar.scan(t, pos, h, np.array([s * math.sin(ship.cog_rad), s * math.cos(ship.cog_rad)]),
+                scan = radar.scan(t, pos, h, np.array([s * math.sin(cog), s * math.cos(cog)]),
                                   tgt_pos[:, i], tgt_hdg[:, i], tgt_vel[:, i], tgt_len, tgt_beam)
                 detections = scan.detections
                 scans.append(scan)
