@@ -168,8 +168,9 @@ class BaselineStack:
         self.guidance_heading_rad = psi_d
         self.desired_speed_mps = u_d
         # control (every step)
-        rudder = self.autopilot.update(psi_d, own.heading_rad, own.yaw_rate_rps, own.speed_mps, self.dt_s)
-        # the reported desired heading is the autopilot's (rate-limited, feasible) heading setpoint
+        rudder = self.autopilot.update(psi_d, own.heading_rad, own.yaw_rate_rps, own.speed_mps, self.dt_s,
+                                       float(observation.own.shaft_rpm))
+        # the reported desired heading is the autopilot's reference (second-order model, feasible) heading
         self.desired_heading_rad = self.autopilot.psi_ref
         rpm = self.speed_ctl.update(u_d, own.speed_mps, self.dt_s)
         return Command(rudder, rpm)

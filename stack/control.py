@@ -4,10 +4,13 @@ Heading: PID on the heading error with yaw-rate damping, designed by pole placem
 first-order Nomoto model ``T r' + r = K delta`` (Fossen 2021, *Handbook of Marine Craft
 Hydrodynamics and Motion Control*, 2nd ed., 15.2: ``Kp = T wn^2 / K``, ``Kd = (2 zeta wn T - 1)/K``,
 ``Ki = wn Kp / 10``), with the Nomoto parameters scheduled with speed (``K ~ U/L``, ``T ~ L/U``),
-a rate-limited heading reference model whose limit is scheduled by speed, ``u / R`` with ``R``
-the S175's full-rudder turning radius (~750 m; 0.68 deg/s at 10 m/s, 0.3 deg/s at 5 m/s; a raw
-step would only saturate the rudder and overshoot), yaw-rate and
-steady-turn feed-forward, rudder saturation and conditional-integration anti-windup.
+a saturated second-order heading reference model (Fossen 2021, 12.1.1) whose turn rate is limited
+by speed, ``u / R`` with ``R`` the S175's full-rudder turning radius (~750 m; 0.76 deg/s at 10 m/s),
+and whose yaw acceleration is limited to what the rudder can give at the current speed and shaft
+speed (the inverse-Nomoto feed-forward ``(T r_d' + r_d) / K`` stays within 80 % of the rudder limit;
+a raw step would only saturate the rudder, and a reference that jumps to full turn rate leads the
+ship by 10-15 deg), inverse-Nomoto feed-forward of the reference's yaw rate and acceleration,
+rudder saturation and conditional-integration anti-windup.
 
 Speed: shaft-speed feed-forward from a speed -> rpm map of the ship plus a PI on the speed-log
 error with clamping anti-windup.
@@ -44,7 +47,23 @@ class HeadingAutopilotConfig:
     full_rudder_rad: float = math.radians(10.0)  # rudder angle the radius above is for
     max_ref_rate_rps: float = math.radians(1.0)
     min_ref_rate_rps: float = math.radians(0.45)  # below ~6 m/s: the rudder limit governs
-    ref_time_constant_s: float = 12.0
+    ref_time_constant_s: float = 12.0  # first-order reference (``ref_order=1``, the old model)
+    # second-order reference model (Fossen 2021, 12.1.1): psi_d'' = wn^2 (psi_c - psi_d) - 2 zeta wn r_d,
+    # written as r_c = sat(wn / (2 zeta) e), a_d = 2 zeta wn (r_c - r_d), with the rate saturated at the
+    # speed-scheduled limit above and at the braking rate sqrt(2 a_brake |e|), and the acceleration
+    # saturated so that the Nomoto feed-forward (T a_d + r_d) / K stays within ref_rudder_fraction of
+    # the rudder limit: the reference is a trajectory the ship can fly with rudder to spare
+    ref_order: int = 2
+    ref_wn_rps: float = 0.10
+    ref_zeta: float = 1.0
+    ref_rudder_fraction: float = 0.8
+    # rudder authority for the reference (not the PID): the S175's full-rudder turn rate grows as
+    # ~u^1.5 (0.49 deg/s at 6 m/s, 1.05 at 10 m/s, speed held), faster than the Nomoto K ~ u, and
+    # falls when the shaft turns slower than its steady speed (less propeller race over the rudder:
+    # at 8 m/s, 0.6 x the steady rpm gives 0.68 x the yaw rate, idling 0.6 x)
+    ref_speed_exponent: float = 0.5  # extra (u / ref_speed)^this on K below the reference speed
+    rpm_per_mps: float = 9.55  # steady shaft speed per m/s (the speed controller's map)
+    race_floor: float = 0.58  # rudder authority with the shaft idling, relative to the steady rpm
     integral_zone_rad: float = math.radians(8.0)  # integrate only near the reference
     feedforward: bool = True
 
@@ -56,6 +75,8 @@ class HeadingAutopilot:
         self.config = config or HeadingAutopilotConfig()
         self.psi_ref = 0.0
         self.r_ref = 0.0
+        self.a_ref = 0.0
+        self.ff_rad = 0.0  # feed-forward rudder of the last step
         self.z = 0.0
         self.initialised = False
         self.rudder_rad = 0.0
@@ -63,6 +84,7 @@ class HeadingAutopilot:
     def reset(self, heading_rad: float) -> None:
         self.psi_ref = heading_rad
         self.r_ref = 0.0
+        self.a_ref = 0.0
         self.z = 0.0
         self.initialised = True
 
@@ -77,21 +99,81 @@ class HeadingAutopilot:
         r = max(speed_mps, 0.0) / R
         return c.min_ref_rate_rps if r < c.min_ref_rate_rps else (c.max_ref_rate_rps if r > c.max_ref_rate_rps else r)
 
-    def update(self, psi_d_rad: float, psi_rad: float, r_rps: float, speed_mps: float, dt_s: float) -> float:
-        """Rudder command (rad, starboard positive) to bring the heading to ``psi_d_rad``."""
+    def rudder_authority(self, speed_mps: float, shaft_rpm: float | None) -> float:
+        """Factor (0..1] on the Nomoto K for what the rudder can do now (speed, propeller race)."""
+        c = self.config
+        u = speed_mps if speed_mps > 2.0 else 2.0
+        g = min(1.0, u / c.ref_speed_mps) ** c.ref_speed_exponent
+        if shaft_rpm is not None:
+            rho = shaft_rpm / (c.rpm_per_mps * u)
+            rho = 0.0 if rho < 0.0 else (1.0 if rho > 1.0 else rho)
+            g *= c.race_floor + (1.0 - c.race_floor) * rho * rho
+        return g
+
+    def accel_limits(self, r_ref: float, k: float, t: float) -> tuple[float, float]:
+        """Reference yaw-acceleration bounds (rad/s^2) at reference rate ``r_ref`` for Nomoto ``k``, ``t``.
+
+        ``T r' + r = K delta`` with ``|delta| <= f delta_max``: ``r'`` in ``[(-K f dmax - r) / T,
+        (K f dmax - r) / T]``; at rest that is the yaw acceleration the rudder gives, and it falls
+        to zero at the steady turn rate of ``f delta_max``.
+        """
+        c = self.config
+        kd = k * c.ref_rudder_fraction * c.max_rudder_rad
+        return (-kd - r_ref) / t, (kd - r_ref) / t
+
+    def _reference_step(self, e: float, r_lim: float, k: float, t: float, dt_s: float) -> tuple[float, float]:
+        """One step of the saturated second-order reference model; returns (r_ref, a_ref) to integrate.
+
+        ``e`` is the wrapped commanded heading minus the reference heading.
+        """
+        c = self.config
+        wn, zeta = c.ref_wn_rps, c.ref_zeta
+        # braking: the rate from which the ship can stop turning within |e| at the acceleration the
+        # rudder fraction gives at rest (K f dmax / T, i.e. symmetric and conservative)
+        a_brake = k * c.ref_rudder_fraction * c.max_rudder_rad / t
+        ae = abs(e)
+        rc = wn / (2.0 * zeta) * ae
+        rb = math.sqrt(2.0 * a_brake * ae)
+        rc = min(rc, rb, r_lim)
+        if e < 0.0:
+            rc = -rc
+        r = self.r_ref
+        a = 2.0 * zeta * wn * (rc - r)
+        lo, hi = self.accel_limits(r, k, t + dt_s)  # + dt: the feed-forward uses the updated rate
+        a = hi if a > hi else (lo if a < lo else a)
+        # no hard clip at r_lim: r_c is saturated there and r_d converges to it in 1 / (2 zeta wn) = 5 s;
+        # clipping would turn every change of the (speed-scheduled, noisy) limit into an acceleration
+        # spike / dt in the feed-forward
+        return r + a * dt_s, a
+
+    def update(self, psi_d_rad: float, psi_rad: float, r_rps: float, speed_mps: float, dt_s: float,
+               shaft_rpm: float | None = None) -> float:
+        """Rudder command (rad, starboard positive) to bring the heading to ``psi_d_rad``.
+
+        ``shaft_rpm`` (feedback), if given, scales the reference's rudder authority (propeller race).
+        """
         c = self.config
         if not self.initialised:
             self.reset(psi_rad)
-        # reference model: first order, turn-rate limited
-        rr = _wrap(psi_d_rad - self.psi_ref) / c.ref_time_constant_s
-        lim = self.turn_rate_limit(speed_mps)
-        rr = lim if rr > lim else (-lim if rr < -lim else rr)
-        self.r_ref = rr
-        self.psi_ref = (self.psi_ref + rr * dt_s) % TWO_PI
-        # speed-scheduled Nomoto gains
+        # speed-scheduled Nomoto parameters
         u = speed_mps if speed_mps > 2.0 else 2.0
         k = c.nomoto_k_per_s * u / c.ref_speed_mps
         t = c.nomoto_t_s * c.ref_speed_mps / u
+        lim = self.turn_rate_limit(speed_mps)
+        e_ref = _wrap(psi_d_rad - self.psi_ref)
+        if c.ref_order == 1:
+            # first order, turn-rate limited
+            rr = e_ref / c.ref_time_constant_s
+            rr = lim if rr > lim else (-lim if rr < -lim else rr)
+            a_ref = 0.0
+            k_ff = k
+        else:
+            k_ref = k * self.rudder_authority(speed_mps, shaft_rpm)
+            rr, a_ref = self._reference_step(e_ref, lim, k_ref, t, dt_s)
+            k_ff = k_ref  # the feed-forward inverts the same (effective) model
+        self.r_ref = rr
+        self.a_ref = a_ref
+        self.psi_ref = (self.psi_ref + rr * dt_s) % TWO_PI
         wn = c.wn_rps
         kp = t * wn * wn / k
         kd = (2.0 * c.zeta * wn * t - 1.0) / k
@@ -99,7 +181,8 @@ class HeadingAutopilot:
             kd = 0.0
         ki = wn * kp / 10.0
         e = _wrap(psi_rad - self.psi_ref)
-        ff = rr / k if c.feedforward else 0.0
+        ff = (t * a_ref + rr) / k_ff if c.feedforward else 0.0  # inverse Nomoto of the reference
+        self.ff_rad = ff
         unsat = ff - (kp * e + kd * (r_rps - rr) + ki * self.z)
         dmax = c.max_rudder_rad
         delta = dmax if unsat > dmax else (-dmax if unsat < -dmax else unsat)

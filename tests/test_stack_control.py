@@ -13,7 +13,7 @@ from stack.guidance import ILOSGuidance
 DT = 0.1
 SETTLE_BAND_DEG = 2.0
 SETTLE_LIMIT_S = 120.0  # documented in stack/README.md (measured about 70 s)
-OVERSHOOT_LIMIT_DEG = 3.0  # measured about 1.3 deg
+OVERSHOOT_LIMIT_DEG = 3.0  # measured 0.24-0.33 deg (1.3-2.6 deg with the first-order reference)
 
 
 def _wrap_deg(a: float) -> float:
@@ -95,6 +95,60 @@ def test_reversal_turn_on_the_s175_is_tight_and_settles():
         ship.step(d, sc.update(10.0, ship.u_mps, DT), i * DT)
         east.append(float(ship.position_m[0]))
         errs.append(_wrap_deg(ship.heading_rad - psi_d))
-    assert max(east) < 1600.0  # tactical diameter (measured 1365 m)
-    assert max(errs) < OVERSHOOT_LIMIT_DEG  # measured about 2 deg
+    assert max(east) < 1600.0  # tactical diameter (measured 1552 m; 1365 m with the first-order reference)
+    assert max(errs) < OVERSHOOT_LIMIT_DEG  # measured 0.3 deg (about 2 deg first order)
     assert abs(errs[-1]) < 0.5
+
+
+def _full_rudder_yaw_accel(u_mps: float) -> float:
+    """Largest yaw acceleration (rad/s^2) of the S175 from a straight course under a hard-over rudder."""
+    ship = S175(position_m=(0.0, 0.0), heading_rad=0.0, speed_mps=u_mps, dt_s=DT)
+    sc = SpeedController()
+    r_prev, best = 0.0, 0.0
+    for i in range(int(60 / DT)):
+        ship.step(math.radians(10.0), sc.update(u_mps, ship.u_mps, DT), i * DT)
+        best = max(best, (ship.yaw_rate_rps - r_prev) / DT)
+        r_prev = ship.yaw_rate_rps
+    return best
+
+
+@pytest.mark.parametrize("step_deg", [30.0, -30.0, 90.0, 179.9])
+def test_second_order_reference_is_within_the_s175_limits_and_tracked(step_deg):
+    """The reference (Fossen 2021, 12.1) turns no faster than the speed-scheduled limit, accelerates
+    no faster than the S175 does at full rudder, asks for feed-forward within the rudder fraction,
+    and the S175 follows it closely (measured: error RMS 0.11-0.16 deg, max 0.5 deg)."""
+    ship = S175(position_m=(0.0, 0.0), heading_rad=0.0, speed_mps=10.0, dt_s=DT)
+    ap, sc = HeadingAutopilot(), SpeedController()
+    assert ap.config.ref_order == 2
+    ap.reset(0.0)
+    psi_d = math.radians(step_deg) % (2 * math.pi)
+    a_ship = _full_rudder_yaw_accel(10.0)
+    f_max = ap.config.ref_rudder_fraction * ap.config.max_rudder_rad
+    errs, refs = [], []
+    for i in range(int(450 / DT)):
+        d = ap.update(psi_d, ship.heading_rad, ship.yaw_rate_rps, ship.u_mps, DT, ship.shaft_rpm)
+        # the rate converges to the limit with 1 / (2 zeta wn) = 5 s, so while the speed falls in the turn
+        # it may lead the limit at the current speed by a little (measured < 0.5 %)
+        assert abs(ap.r_ref) <= 1.01 * ap.turn_rate_limit(ship.u_mps)
+        assert abs(ap.a_ref) <= a_ship
+        assert abs(ap.ff_rad) <= f_max + 1e-9
+        ship.step(d, sc.update(10.0, ship.u_mps, DT), i * DT)
+        errs.append(_wrap_deg(ship.heading_rad - ap.psi_ref))
+        refs.append(_wrap_deg(ap.psi_ref - psi_d) * math.copysign(1.0, step_deg))
+    rms = math.sqrt(sum(e * e for e in errs) / len(errs))
+    assert rms < 0.5
+    assert max(abs(e) for e in errs) < 1.5
+    assert max(refs) < 0.1  # the reference itself does not overshoot the commanded heading
+    assert abs(refs[-1]) < 0.1 and abs(errs[-1]) < 0.3
+
+
+def test_reference_authority_falls_with_the_propeller_race():
+    """Below the steady shaft speed the rudder gets less inflow: the reference asks for less."""
+    ap = HeadingAutopilot()
+    steady = ap.config.rpm_per_mps * 8.0
+    g_steady = ap.rudder_authority(8.0, steady)
+    assert ap.rudder_authority(8.0, None) == pytest.approx(g_steady)
+    assert ap.rudder_authority(8.0, 0.5 * steady) < g_steady
+    assert ap.rudder_authority(8.0, 0.0) == pytest.approx(ap.config.race_floor * g_steady)
+    assert ap.rudder_authority(10.0, 2.0 * ap.config.rpm_per_mps * 10.0) == pytest.approx(1.0)
+    assert ap.rudder_authority(5.0, None) < ap.rudder_authority(10.0, None)
