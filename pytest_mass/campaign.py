@@ -31,6 +31,7 @@ from typing import Any
 from .api import derive_seed
 from .campaign_worker import BASE_COLUMNS, NONDETERMINISTIC_COLUMNS, run_task
 from .errors import MassError, suggest
+from .fields import FieldValidator
 from .yamlio import LineMap, load_yaml_file
 
 __all__ = ["CampaignError", "CampaignSpec", "CampaignResult", "load_spec", "plan", "run_campaign", "main",
@@ -69,35 +70,14 @@ class CampaignSpec:
     description: str = ""
 
 
-class _Check:
+class _Check(FieldValidator):
+    """Campaign-spec checks: the shared field checks plus ranges and name lists."""
+
     def __init__(self, file: Path | None, lines: LineMap) -> None:
-        self.file, self.lines = file, lines
+        super().__init__(file, lines, CampaignError)
 
-    def fail(self, path: str, message: str) -> None:
-        raise CampaignError(message, file=self.file, line=self.lines.line_of(path), field=path or None)
-
-    def mapping(self, value: Any, path: str, allowed: Sequence[str]) -> dict[str, Any]:
-        if not isinstance(value, dict):
-            self.fail(path, f"must be a mapping, got {type(value).__name__}")
-        for key in value:
-            if not isinstance(key, str) or key not in allowed:
-                self.fail(f"{path}.{key}" if path else str(key),
-                          f"unknown field '{key}'{suggest(str(key), allowed)}; allowed: {', '.join(allowed)}")
-        return value
-
-    def integer(self, value: Any, path: str, lo: int = 0, hi: int | None = None) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(path, f"must be an integer, got {type(value).__name__} {value!r}")
-        if value < lo or (hi is not None and value > hi):
-            self.fail(path, f"must be >= {lo}" + (f" and <= {hi}" if hi is not None else "") + f", got {value}")
-        return int(value)
-
-    def number(self, value: Any, path: str, lo: float = 0.0, lo_open: bool = True) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            self.fail(path, f"must be a finite number, got {value!r}")
-        if value < lo or (lo_open and value == lo):
-            self.fail(path, f"must be {'>' if lo_open else '>='} {lo:g}, got {value!r}")
-        return float(value)
+    def number(self, value: Any, path: str, lo: float = 0.0, lo_open: bool = True) -> float:  # type: ignore[override]
+        return super().number(value, path, lo=lo, lo_open=lo_open)
 
     def range2(self, value: Any, path: str) -> tuple[float, float]:
         if not isinstance(value, list) or len(value) != 2:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .errors import MassError, ScenarioError, suggest
+from .fields import FieldValidator
 from .pis import PI_DEFS
 from .thresholds import Threshold
 from .yamlio import LineMap, load_yaml_file
@@ -115,68 +116,6 @@ def resolve_profile(kind: str, ref: Any, *, source: Path | None = None, lines: L
     return load_profile(ref, relative_to=source.parent if source is not None else None)
 
 
-class _Validator:
-    """Field checks that raise ScenarioError with file, line and field path."""
-
-    def __init__(self, file: Path | None, lines: LineMap) -> None:
-        self.file = file
-        self.lines = lines
-
-    def fail(self, path: str, message: str) -> None:
-        raise ScenarioError(message, file=self.file, line=self.lines.line_of(path), field=path or None)
-
-    def mapping(self, value: Any, path: str, allowed: tuple[str, ...]) -> dict[str, Any]:
-        if not isinstance(value, dict):
-            self.fail(path, f"must be a mapping, got {type(value).__name__}")
-        for key in value:
-            if not isinstance(key, str) or key not in allowed:
-                self.fail(_join(path, key), f"unknown field '{key}'{suggest(str(key), allowed)}; "
-                          f"allowed: {', '.join(allowed)}")
-        return value
-
-    def number(self, value: Any, path: str, *, lo: float | None = None, hi: float | None = None,
-               lo_open: bool = False) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            self.fail(path, f"must be a number, got {type(value).__name__} {value!r}")
-        v = float(value)
-        if not math.isfinite(v):
-            self.fail(path, f"must be finite, got {value!r}")
-        if lo is not None and (v < lo or (lo_open and v == lo)):
-            rng = f"> {lo:g}" if lo_open else f">= {lo:g}"
-            self.fail(path, f"must be {rng}" + (f" and <= {hi:g}" if hi is not None else "") + f", got {v:g}")
-        if hi is not None and v > hi:
-            self.fail(path, f"must be <= {hi:g}" + (f" and >= {lo:g}" if lo is not None else "") + f", got {v:g}")
-        return v
-
-    def integer(self, value: Any, path: str, lo: int = 0) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.fail(path, f"must be an integer, got {type(value).__name__} {value!r}")
-        if value < lo:
-            self.fail(path, f"must be >= {lo}, got {value}")
-        return int(value)
-
-    def string(self, value: Any, path: str, choices: tuple[str, ...] | None = None) -> str:
-        if not isinstance(value, str) or not value.strip():
-            self.fail(path, f"must be a non-empty string, got {type(value).__name__} {value!r}")
-        if choices is not None and value not in choices:
-            self.fail(path, f"unknown value '{value}'{suggest(value, choices)}; allowed: {', '.join(choices)}")
-        return value
-
-    def point(self, value: Any, path: str) -> tuple[float, float]:
-        if not isinstance(value, list) or len(value) != 2:
-            self.fail(path, f"must be a list [east_m, north_m], got {value!r}")
-        return (self.number(value[0], f"{path}[0]"), self.number(value[1], f"{path}[1]"))
-
-    def boolean(self, value: Any, path: str) -> bool:
-        if not isinstance(value, bool):
-            self.fail(path, f"must be true or false, got {value!r}")
-        return value
-
-
-def _join(path: str, key: Any) -> str:
-    return f"{path}.{key}" if path else str(key)
-
-
 def max_speed_mps(model: str) -> float:
     """Largest steady speed of a model (from the vessel module), used to bound scenario speeds."""
     from .vessels import S175_PARTICULARS
@@ -184,7 +123,7 @@ def max_speed_mps(model: str) -> float:
     return float(S175_PARTICULARS.max_speed_mps)
 
 
-def _threshold(v: _Validator, value: Any, path: str, key: str, kind: str) -> Threshold:
+def _threshold(v: FieldValidator, value: Any, path: str, key: str, kind: str) -> Threshold:
     if kind == "bool":
         return Threshold(key, equals=v.boolean(value, path))
     if not isinstance(value, dict) or not value:
@@ -197,7 +136,7 @@ def _threshold(v: _Validator, value: Any, path: str, key: str, kind: str) -> Thr
     return Threshold(key, min=lo, max=hi)
 
 
-def _expect(v: _Validator, data: Any, target_ids: list[str]) -> tuple[Threshold, ...]:
+def _expect(v: FieldValidator, data: Any, target_ids: list[str]) -> tuple[Threshold, ...]:
     if data is None:
         return ()
     v.mapping(data, "expect", tuple(PI_DEFS))
@@ -218,7 +157,7 @@ def _expect(v: _Validator, data: Any, target_ids: list[str]) -> tuple[Threshold,
     return tuple(out)
 
 
-def _check_profile(v: _Validator, kind: str, ref: str | dict, file: Path | None, lines: LineMap, path: str) -> None:
+def _check_profile(v: FieldValidator, kind: str, ref: str | dict, file: Path | None, lines: LineMap, path: str) -> None:
     """Unknown profile names list the available ones; profile file errors pass through."""
     if kind == "weather":
         from .weather import available_profiles
@@ -235,7 +174,7 @@ def _check_profile(v: _Validator, kind: str, ref: str | dict, file: Path | None,
         raise
 
 
-def _check_water(v: _Validator, sc_port: str, origin: tuple[float, float] | None,
+def _check_water(v: FieldValidator, sc_port: str, origin: tuple[float, float] | None,
                  ships: list[tuple[str, tuple[float, float], float | None]]) -> None:
     """Positions must lie inside the port, on water deep enough for a ship's draft."""
     from .ports import available_ports, load_port
@@ -264,7 +203,7 @@ def validate(data: Any, *, file: Path | None = None, lines: LineMap | None = Non
              check_world: bool = True) -> Scenario:
     """Validate a parsed scenario mapping; ``check_world`` also checks profiles and port water."""
     lines = lines or LineMap()
-    v = _Validator(file, lines)
+    v = FieldValidator(file, lines, ScenarioError)
     if data is None:
         v.fail("", "the scenario file is empty; it must be a mapping with at least duration_s and own_ship")
     top = v.mapping(data, "", TOP_FIELDS)
