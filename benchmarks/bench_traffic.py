@@ -10,9 +10,9 @@ own ship heading north at 10 m/s towards a goal 20 km away, so every run lasts t
 courses at 3-9 m/s, placed uniformly over a 10 km x 11 km box around the own ship's route (at
 least 800 m from its start), drawn from ``numpy.random.default_rng(N)``, so they stay within the
 nominal radar's 20 km for the whole run. Weather ideal, nominal radar, every sensor on (realistic
-radar errors, AIS, lookout). The scenario schema allows at most 64 targets
-(``pytest_mass.scenario.schema.MAX_TARGETS``); this script lifts the cap while it loads the
-100-target member, so that file runs here but not under pytest.
+radar errors, AIS, lookout). Every member is an ordinary scenario (the schema allows 128 targets,
+``pytest_mass.scenario.schema.MAX_TARGETS``), so each also runs under pytest
+(``pytest benchmarks/open_sea/open_sea_100.yaml``).
 
 Each run is warmed up once, then timed in process CPU time (``time.process_time``: on a shared
 machine it does not count the time spent waiting for a core). The per-scan work, timed by wrapping
@@ -88,15 +88,9 @@ def bench(n_targets: int, repeats: int = 2) -> dict[str, float]:
 
     from pytest_mass.api import bind_profiles, item_seed, load_scenario
     from pytest_mass.loop.runner import simulate
-    from pytest_mass.scenario import schema
 
     path = FAMILY_DIR / f"open_sea_{n_targets:03d}.yaml"
-    cap = schema.MAX_TARGETS
-    schema.MAX_TARGETS = max(cap, n_targets)  # the schema allows 64 targets; this benchmark goes to 100
-    try:
-        sc = load_scenario(path if path.exists() else scenario(n_targets))
-    finally:
-        schema.MAX_TARGETS = cap
+    sc = load_scenario(path if path.exists() else scenario(n_targets))
     weather, radar = bind_profiles(sc, None, None)
     seed = item_seed(sc.seed, sc, weather, radar)
     simulate(sc, weather, radar, seed, BaselineStack())  # warm-up (numba, profiles, port)

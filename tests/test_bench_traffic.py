@@ -14,7 +14,6 @@ import pytest
 import yaml
 
 from pytest_mass.api import load_scenario
-from pytest_mass.scenario import schema
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -27,11 +26,10 @@ def _bench():
 
 
 @pytest.mark.parametrize("n", [1, 3, 10, 30, 100])
-def test_family_file_is_the_generators_output_and_loads(n: int, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_family_file_is_the_generators_output_and_loads(n: int) -> None:
     bench = _bench()
     path = bench.FAMILY_DIR / f"open_sea_{n:03d}.yaml"
     assert yaml.safe_load(path.read_text()) == bench.scenario(n)
-    monkeypatch.setattr(schema, "MAX_TARGETS", max(schema.MAX_TARGETS, n))  # as the benchmark does for 100
     sc = load_scenario(path)
     assert len(sc.targets) == n and sc.duration_s == bench.DURATION_S
     # every target starts well inside the nominal radar's 20 km and cannot leave it within the run

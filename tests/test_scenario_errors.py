@@ -104,6 +104,24 @@ def test_bad_input_names_file_line_field(tmp_path, text, line, field, words):
         assert w in msg, msg
 
 
+def _with_targets(n: int) -> str:
+    rows = "".join(f"  - id: V{k}\n    position_m: [{100.0 * k}, 6000.0]\n    heading_deg: 180.0\n    speed_mps: 8.0\n"
+                   for k in range(n))
+    head, _, tail = GOOD.partition("targets:\n")
+    return head + "targets:\n" + rows + tail[tail.index("expect:"):]
+
+
+def test_target_count_is_bounded_with_a_clear_error(tmp_path):
+    from pytest_mass.scenario.schema import MAX_TARGETS
+
+    assert len(load_scenario(_write(tmp_path, _with_targets(MAX_TARGETS), "full.yaml")).targets) == MAX_TARGETS
+    path = _write(tmp_path, _with_targets(MAX_TARGETS + 1))
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(path)
+    assert exc.value.field == "targets" and exc.value.line == 9 and exc.value.file == str(path)
+    assert f"at most {MAX_TARGETS} target ships, got {MAX_TARGETS + 1}" in str(exc.value)
+
+
 def test_unknown_weather_profile_lists_available(tmp_path):
     path = _write(tmp_path, _replace("port: open_sea", "port: open_sea\nweather: stormy"))
     with pytest.raises(ScenarioError) as exc:

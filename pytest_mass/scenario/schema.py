@@ -31,7 +31,9 @@ MAX_SPEED_MPS = 100.0
 """Schema bound of speeds; the model's own maximum is checked against the world (loop/bind.py)."""
 MAX_SEED = 2**64 - 1
 MAX_NAME_CHARS = 200
-MAX_TARGETS = 64
+MAX_TARGETS = 128
+"""Target ships per scenario: a port approach has dozens in radar range; 128 bounds hostile input (the open-sea
+benchmark family goes to 100, ``benchmarks/open_sea``)."""
 MAX_WAYPOINTS = 1000
 
 TOP_FIELDS = ("version", "name", "description", "port", "origin", "duration_s", "dt_s", "seed", "weather",
