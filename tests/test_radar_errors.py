@@ -320,7 +320,7 @@ def test_per_scan_swerling_detection_matches_the_mean_snr_law():
     r = radar.Radar(prof, IDEAL, np.random.default_rng(7))
     for snr_db in (8.0, 12.0):
         snr = np.full(40000, 10 ** (snr_db / 10)) * r.rng.exponential(size=40000)
-        pd = float(np.mean(r._detect(snr)))
+        pd = float(np.mean(r._detect(snr, 2.0 * r._n * np.maximum(snr, 0.0))))  # with its non-centrality
         ref = float(radar_equation.pd_swerling1(10 ** (snr_db / 10), prof.pfa_effective, prof.n_pulses))
         assert pd == pytest.approx(ref, abs=3 * math.sqrt(ref * (1 - ref) / 40000) + 1e-3)
     x = np.random.default_rng(0).exponential(size=20000)

@@ -46,20 +46,25 @@ from pytest_mass.sensors.radar_equation import (
     velocity_sigma_mps,
 )
 from pytest_mass.sensors.radar_kernels import (
-    centroids,
     clutter_plots,
     gather,
     gauss_markov_step,
     mean_snr,
-    measure_final,
-    measure_prep,
-    noncentrality,
     occluded,
     visible_targets,
     window_fit,
     with_clutter,
 )
 from pytest_mass.sensors.radar_profile import RadarProfile
+from pytest_mass.sensors.radar_scan_kernels import (
+    candidates,
+    clutter_angles,
+    finish,
+    measure_end,
+    measure_front,
+    scan_snr,
+    snr_inputs,
+)
 from pytest_mass.world.s175_kernels import B_M, L_M, NABLA_M3
 from pytest_mass.world.weather import Weather
 
@@ -71,6 +76,8 @@ DKT_COEFF = RHO_SEA_T_M3 * HULL_VOLUME_COEFF
 SCALAR_DRAWS_MAX = 16
 """Up to this many echoes, the scan's non-central chi-square draws are taken one by one (identical values
 and generator state; NumPy's array form has a fixed cost of about 15 us for its argument checks)."""
+_EMPTY = np.zeros(0)
+_EMPTY.flags.writeable = False
 
 
 # ------------------------------------------------------------------------------- target RCS
@@ -173,11 +180,12 @@ class ErrorState:
             self.glint = np.vstack([self.glint, rng.standard_normal((k - n, 2))])
         dt = 0.0 if self.last_t_s is None else max(t_s - self.last_t_s, 0.0)
         self.last_t_s = t_s
-        if dt > 0.0:
+        if dt > 0.0:  # the centroids' (k, 2) draws and the gyro's one in one call (the same stream)
+            z = rng.standard_normal(2 * k + 1)
             rho = math.exp(-dt / p.glint_correlation_s)
-            gauss_markov_step(self.glint, k, rho, math.sqrt(1.0 - rho * rho), rng.standard_normal((k, 2)))
+            gauss_markov_step(self.glint, k, rho, math.sqrt(1.0 - rho * rho), z[:2 * k].reshape(k, 2))
             rho = math.exp(-dt / p.gyro_wander_time_s)
-            self.gyro_rad = rho * self.gyro_rad + math.sqrt(1.0 - rho * rho) * self.gyro_wander_rad * rng.standard_normal()
+            self.gyro_rad = rho * self.gyro_rad + math.sqrt(1.0 - rho * rho) * self.gyro_wander_rad * float(z[2 * k])
 
 
 class Radar:
@@ -192,6 +200,9 @@ class Radar:
         self.weather = weather
         self.rng = rng
         self.line_of_sight = line_of_sight
+        # a chart at open sea has no land: its line of sight is always clear, so the scan skips the call
+        self._los = None if getattr(getattr(line_of_sight, "__self__", None), "is_open_sea", False) is True \
+            else line_of_sight
         self._const = radar_constant(profile)
         self._gamma = gamma_db_per_km(profile, weather)
         self._n = profile.n_pulses
@@ -220,6 +231,8 @@ class Radar:
         self._min_r, self._max_r = float(p.min_range_m), float(p.max_range_m)
         self._rcs_k = 52.0 * np.sqrt(np.asarray(p.frequency_hz, float) / 1e6)
         self._interference = self.clutter.interference if self.clutter is not None else np.zeros(0)
+        self._clutter_range = self.clutter.range_m if self.clutter is not None else np.zeros(0)
+        self._floor_b_rad = math.radians(p.bearing_sigma_floor_deg)
         self._coherent = p.integration == "coherent"
         self._beamwidth_rad = p.beamwidth_rad
         self._wavelength_m = p.wavelength_m
@@ -252,18 +265,17 @@ class Radar:
         sv = velocity_sigma_mps(snr_lin, p.wavelength_m, p.dwell_s)
         return sr, sb, sv
 
-    def _detect(self, snr_lin: np.ndarray) -> np.ndarray:
+    def _detect(self, snr_lin: np.ndarray, nonc: np.ndarray | None) -> np.ndarray:
         """Which echoes cross the threshold. Thermal-only: uniform draw against the mean-SNR Pd (Swerling I
         or Albersheim). Otherwise a Swerling I echo at this scan's SNR S is a steady one: its integrated
         square-law sum, 2 sum ~ chi'^2(2N, 2 N S), is drawn and compared with 2 Q^-1(N, Pfa) (the same law
         as :func:`~pytest_mass.sensors.radar_equation.pd_steady`, drawn instead of evaluated: ncx2.sf
-        costs about 1 ms per 50 echoes)."""
+        costs about 1 ms per 50 echoes); ``nonc`` is its non-centrality 2 N max(S, 0), from the scan's kernel."""
         p, rng = self.profile, self.rng
         if p.detection_model == "albersheim":
             return rng.random(snr_lin.size) < pd_albersheim(snr_lin, p.pfa_effective, self._n)
         if self.errors is None:
             return rng.random(snr_lin.size) < pd_swerling1(snr_lin, p.pfa_effective, self._n)
-        nonc = noncentrality(snr_lin, 2.0 * self._n)
         if nonc.size <= SCALAR_DRAWS_MAX:  # the same draws in the same order: the array call's checks cost ~15 us
             draw, df = rng.noncentral_chisquare, 2 * self._n
             stat = np.array([draw(df, x) for x in nonc.tolist()], float)
@@ -301,7 +313,6 @@ class Radar:
         (the own ship's heel) turns the bearings of an antenna that is not roll-stabilised
         (:func:`deck_bearing_rad`; realistic model only)."""
         p = self.profile
-        rng = self.rng
         self._scan_count += 1
         self._next_scan_s = t_s + p.scan_period_s
         own = np.asarray(own_position_m, float).reshape(2)
@@ -313,10 +324,80 @@ class Radar:
         tl = np.asarray(target_length_m, float).reshape(k)
         tb = np.asarray(target_beam_m, float).reshape(k)
         self._history(k)
-        e = self.errors
-        if e is not None:
-            e.advance(t_s, k)
+        if self.errors is None:
+            return self._scan_thermal(t_s, own, own_heading_rad, vown, tp, th, tv, tl, tb)
+        return self._scan_real(t_s, own, own_heading_rad, vown, tp, th, tv, tl, tb, own_roll_rad)
 
+    def _scan_real(self, t_s, own, heading, vown, tp, th, tv, tl, tb, roll) -> RadarScan:
+        """The realistic model's scan in the fused stages of :mod:`pytest_mass.sensors.radar_scan_kernels`
+        (the draws in the order of the NumPy formulation; the clutter plots' own stream first)."""
+        p, rng, e = self.profile, self.rng, self.errors
+        k = th.size
+        e.advance(t_s, k)
+        # 1. the clutter plots (their own stream) and one sin / cos of the headings and the plots' bearings
+        n_c, clutter_r, clutter_b, ang = 0, _EMPTY, _EMPTY, th
+        if self.clutter is not None:
+            n_c = int(self._clutter_rng.poisson(self._clutter_lambda))
+            if n_c:
+                clutter_r, clutter_b, ang = clutter_angles(self._clutter_rng.random(3 * n_c), n_c, self._clutter_cdf,
+                                                           self.clutter.range_m, p.range_resolution_m, th,
+                                                           float(heading))
+        s_a, c_a = np.sin(ang), np.cos(ang)
+        # 2. candidates within range whose ray crosses no other hull, then land (clutter spikes are not
+        # ray-marched: they lie near the own ship)
+        los = self._los
+        idx, rel, rng_true, uc, cand = candidates(own, tp, th, s_a, c_a, tl, tb, self._min_r, self._max_r, k > 1,
+                                                  self._gamma, DKT_COEFF, los is None)
+        if los is not None:
+            if idx.size:
+                idx = idx[np.asarray(los(own, tp[idx]), bool).reshape(-1)]
+            cand = gather(idx, rng_true, rel, th, tl, tb, self._gamma, DKT_COEFF)
+        # 3. SNR (against noise plus mean clutter in the cell when clutter is modelled)
+        clutter = self.clutter is not None
+        aspect, base, expo, ip = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range,
+                                            self._interference, clutter)
+        aspect = wrap_angle(aspect)
+        sin_asp, cos_asp, pw = np.sin(aspect), np.cos(aspect), np.power(base, expo)
+        swerling = p.detection_model == "swerling1"
+        fluct = rng.exponential(size=idx.size) if swerling else _EMPTY  # Swerling I: this scan's own SNR
+        noise = rng.standard_normal((3, idx.size))  # drawn for every candidate: streams pair across weathers
+        snr, nonc = scan_snr(self._rcs_k, pw, cand, sin_asp, cos_asp, ip, self._const, clutter, fluct, swerling,
+                             2.0 * self._n)
+        # 4. detection, 5. measurement
+        det = self._detect(snr, nonc) if p.detection_enabled and idx.size else np.ones(idx.size, np.bool_)
+        z = rng.standard_normal(n_c) if n_c else _EMPTY
+        prep, ids, cen, rows = measure_front(det, idx, cand, snr, aspect, sin_asp, cos_asp, s_a, c_a, noise,
+                                             e.glint, tp, own, self._n, self._coherent, 2.0 * p.bandwidth_hz,
+                                             self._beamwidth_rad, self._wavelength_m, 2.0 * p.dwell_s,
+                                             p.glint_along_fraction, p.glint_across_fraction,
+                                             p.range_sigma_floor_m, self._floor_b_rad)
+        b_true = np.arctan2(cen[:, 0], cen[:, 1]) - heading
+        if roll and not p.antenna_roll_stabilised:
+            b_true = deck_bearing_rad(b_true, roll)
+        meas, bw = measure_end(ids, prep, cen, rows, b_true, tv, vown, e.range_bias_m, p.range_quantised,
+                               p.range_resolution_m, e.bearing_bias_rad, e.gyro_rad, self._vu, e.cell_var_m2,
+                               self._range_bias_var, e.bias_var_b, clutter_b)
+        bw = wrap_angle(bw)  # the detections' bearings, then the clutter plots'
+        cb = heading + bw[:ids.size]
+        s_r, s_b, s_v = self._clutter_plot_sigmas() if n_c else (0.0, 0.0, 0.0)
+        cols, vel, pos, idx_o, positive = finish(
+            float(t_s), ids, meas, bw, prep[1], np.sin(cb), np.cos(cb), own, self._hist_t, self._hist_p,
+            self._hist_i, self._depth, p.tracking_window_s, p.scan_period_s, clutter_r, uc,
+            uc @ vown if n_c else _EMPTY, z, s_r, s_b, s_v, self._snr_clutter, self._vu)
+        if positive:
+            snr_out = 10.0 * np.log10(cols[6])
+        else:
+            with np.errstate(divide="ignore"):
+                snr_out = 10.0 * np.log10(cols[6])
+        dets = RadarDetections(t_s=float(t_s), range_m=cols[0], bearing_rad=cols[1], range_rate_mps=cols[2],
+                               velocity_mps=vel, sigma_range_m=cols[3], sigma_bearing_rad=cols[4],
+                               sigma_velocity_mps=cols[5], snr_db=snr_out)
+        return RadarScan(detections=dets, truth_index=idx_o, position_m=pos)
+
+    def _scan_thermal(self, t_s, own, heading, vown, tp, th, tv, tl, tb) -> RadarScan:
+        """The reference study's radar (``thermal_only``): no error state, one generator for everything."""
+        p = self.profile
+        k = th.size
         # 1.-2. candidates within range whose ray crosses no other hull (kernel), then land
         rel = tp - own
         rng_true = np.hypot(rel[:, 0], rel[:, 1])
@@ -324,10 +405,8 @@ class Radar:
         s_h, c_h = (np.sin(th), np.cos(th)) if occlude else (th, th)
         idx = visible_targets(own, tp, rel, rng_true, s_h, c_h, tl, tb, self._min_r, self._max_r, occlude)
         n_c, clutter_r, clutter_b = self._draw_clutter()
-        if self.line_of_sight is not None and idx.size:
-            # land shadowing of targets (clutter spikes are not ray-marched: they lie near the own ship)
-            idx = idx[np.asarray(self.line_of_sight(own, tp[idx]), bool).reshape(-1)]
-
+        if self._los is not None and idx.size:
+            idx = idx[np.asarray(self._los(own, tp[idx]), bool).reshape(-1)]
         # 3. SNR (against noise plus mean clutter in the cell when clutter is modelled)
         cand = gather(idx, rng_true, rel, th, tl, tb, self._gamma, DKT_COEFF)
         r = cand[0]
@@ -337,32 +416,17 @@ class Radar:
         ip = np.interp(r, self.clutter.range_m, self._interference) if clutter else r
         snr = mean_snr(self._rcs_k, cand[6] ** 1.5, cand[4], cand[5], np.sin(aspect), np.cos(aspect), r**4,
                        10.0 ** cand[7], ip, self._const, clutter)
-        noise = None
-        if e is not None:
-            if p.detection_model == "swerling1":
-                snr = snr * rng.exponential(size=idx.size)  # Swerling I: this scan's own SNR
-            noise = rng.standard_normal((3, idx.size))  # drawn for every candidate: streams pair across weathers
         # 4. detection, 5. measurement
-        det = self._detect(snr) if p.detection_enabled and idx.size else None
-        if e is None:
-            if det is not None:
-                idx, r, brg, snr = idx[det], r[det], brg[det], snr[det]
-            r_m, b_m, rr, sr, sb, sv, sp = self._measure_thermal(idx, r, brg, snr, rel, tv, vown, own_heading_rad)
-        else:
-            prep, idx = measure_prep(np.ones(idx.size, np.bool_) if det is None else det, idx, cand, snr, aspect,
-                                     noise, e.glint, self._n, self._coherent, 2.0 * p.bandwidth_hz,
-                                     self._beamwidth_rad, self._wavelength_m, 2.0 * p.dwell_s,
-                                     p.glint_along_fraction, p.glint_across_fraction)
-            snr = prep[1]
-            r_m, b_m, rr, sr, sb, sv, sp = self._measure_real(idx, prep, tp, tv, own, vown, own_heading_rad,
-                                                              own_roll_rad)
-        cb = own_heading_rad + b_m
+        det = self._detect(snr, None) if p.detection_enabled and idx.size else None
+        if det is not None:
+            idx, r, brg, snr = idx[det], r[det], brg[det], snr[det]
+        r_m, b_m, rr, sr, sb, sv, sp = self._measure_thermal(idx, r, brg, snr, rel, tv, vown, heading)
+        cb = heading + b_m
         pos, vel, svel = window_fit(float(t_s), idx, r_m, np.sin(cb), np.cos(cb), own, sp, self._hist_t,
                                     self._hist_p, self._hist_i, self._depth, p.tracking_window_s, p.scan_period_s)
         if n_c:
             r_m, b_m, rr, vel, sr, sb, svel, snr, pos, idx = self._append_clutter(
-                [r_m, b_m, rr, vel, sr, sb, svel, snr, pos, idx], n_c, clutter_r, clutter_b, own, vown,
-                own_heading_rad)
+                [r_m, b_m, rr, vel, sr, sb, svel, snr, pos, idx], n_c, clutter_r, clutter_b, own, vown, heading)
         with np.errstate(divide="ignore"):
             snr_out = 10.0 * np.log10(snr)
         dets = RadarDetections(t_s=float(t_s), range_m=r_m, bearing_rad=b_m, range_rate_mps=rr, velocity_mps=vel,
@@ -379,29 +443,6 @@ class Radar:
         u = rel[idx] / r[:, None] if d else np.zeros((0, 2))
         rr = np.einsum("ij,ij->i", u, tv[idx] - vown) + sv * noise[2]
         return r_m, b_m, rr, sr, sb, sv, np.sqrt((sr**2 + (r * sb) ** 2) / 2.0)
-
-    def _measure_real(self, idx, prep, tp, tv, own, vown, heading, roll):
-        """Range and bearing of the echo centroid with random errors, biases, gyro error, the roll error of
-        an unstabilised antenna and range cells; the range rate aliased at +- lambda PRF / 4. Returns the
-        stated (total) sigmas, which leave out the roll error: the radar does not know its roll
-        (docs/RADAR.md, error budget); then the random position sigma.
-        ``prep``: rows of :func:`radar_kernels.measure_prep` (the transcendental steps stay NumPy calls)."""
-        p, e = self.profile, self.errors
-        sr = np.hypot(prep[9], p.range_sigma_floor_m)
-        sb = np.hypot(prep[10], math.radians(p.bearing_sigma_floor_deg))
-        aspect = prep[2]
-        cos_a, sin_a = np.cos(aspect), np.sin(aspect)
-        cen, legs = centroids(idx, tp, own, prep, np.sin(prep[3]), np.cos(prep[3]), cos_a, sin_a,
-                              p.glint_along_fraction, p.glint_across_fraction)
-        r_c = np.hypot(cen[:, 0], cen[:, 1])
-        b_true = _compass(cen[:, 0], cen[:, 1]) - heading
-        if roll and not p.antenna_roll_stabilised:
-            b_true = deck_bearing_rad(b_true, roll)
-        g_r, g_x = np.hypot(legs[0], legs[1]), np.hypot(legs[2], legs[3])
-        out = measure_final(idx, prep, cen, r_c, b_true, sr, sb, g_r, g_x, tv, vown, e.range_bias_m,
-                            p.range_quantised, p.range_resolution_m, e.bearing_bias_rad, e.gyro_rad, self._vu,
-                            e.cell_var_m2, self._range_bias_var, e.bias_var_b)
-        return out[0], wrap_angle(out[1]), out[2], out[3], out[4], prep[11], out[5]
 
     def _clutter_plot_sigmas(self) -> tuple[float, float, float]:
         """Range, bearing and Doppler sigmas of a clutter plot (constant: its SNR is the threshold's), for

@@ -1,15 +1,17 @@
-"""The radar scan's numba kernels: visible candidates (range gate, hull occlusion), the SNR and measurement
-arithmetic, the window velocity fit and the output assembly of :meth:`pytest_mass.sensors.radar.Radar.scan`.
+"""The radar scan's numba kernels: visible candidates (range gate, hull occlusion), the SNR arithmetic, the
+window velocity fit and the output assembly of the reference study's (``thermal_only``) scan of
+:meth:`pytest_mass.sensors.radar.Radar.scan`, and the pieces the realistic model's fused stages
+(:mod:`pytest_mass.sensors.radar_scan_kernels`) share with it.
 
 Bit-identical to the NumPy formulation they replace (docs/RADAR.md and :mod:`pytest_mass.sensors.radar`
 give the equations): only IEEE-exact operations run here (+ - * /, sqrt, floor, the fmod-based floor
 remainder of ``np.mod``, comparisons), each in the order of the NumPy expression, never fused (numba
 without fastmath contracts no multiply-add). Angles are wrapped by the caller (``interfaces.wrap_angle``,
-the one helper). Every transcendental function (sin, cos, arctan2, hypot, power, log10) stays a NumPy
-call on arrays of the same values and layout, in the radar module, because
-NumPy may evaluate them with SIMD code (SVML) whose last bit differs from libm's. Sums over the tracking
-window follow NumPy's pairwise summation (``_pairwise_sum``), the velocity fit's ``einsum`` the
-sequential order it uses. The random draws all stay in the radar module, in their original order.
+the one helper). Every transcendental function (sin, cos, arctan2, power, log10) stays a NumPy
+call, in the radar module, because NumPy may evaluate them with SIMD code (SVML) whose last bit differs
+from libm's. Sums over the tracking window follow NumPy's pairwise summation (``_pairwise_sum``), the
+velocity fit's ``einsum`` the sequential order it uses. The random draws all stay in the radar module,
+in their original order.
 """
 
 from __future__ import annotations
@@ -207,119 +209,6 @@ def mean_snr(median_k, p15, tl, tb, sin_a, cos_a, r4, loss, interference, const,
         if clutter:
             s = s / (1.0 + interference[n])
         out[n] = s
-    return out
-
-
-@njit(cache=True)
-def noncentrality(snr, two_n):
-    """2 N max(S, 0): the non-centrality of the scan's integrated square-law sum."""
-    out = np.empty(snr.size)
-    for n in range(snr.size):
-        out[n] = two_n * _maximum(snr[n], 0.0)
-    return out
-
-
-@njit(cache=True)
-def measure_prep(det, idx, cand, snr, aspect, noise, glint, n_pulses, coherent, two_b, bw_rad, wl, two_dwell,
-                 along, across):
-    """The detected echoes (``det``) of the candidates, and what their measurement needs before the next
-    NumPy calls: rows of (14, D): r, SNR, aspect, heading, length, beam, noise x3, range / bearing /
-    Doppler sigma before the floors, the centroid offsets along and across the hull; plus the detected
-    target indices."""
-    d = 0
-    for n in range(det.size):
-        if det[n]:
-            d += 1
-    out = np.empty((14, d))
-    ids = np.empty(d, np.int64)
-    m = 0
-    for n in range(det.size):
-        if not det[n]:
-            continue
-        j = idx[n]
-        ids[m] = j
-        s = snr[n]
-        out[0, m] = cand[0, n]
-        out[1, m] = s
-        out[2, m] = aspect[n]
-        out[3, m] = cand[3, n]
-        length = cand[4, n]
-        beam = cand[5, n]
-        out[4, m] = length
-        out[5, m] = beam
-        out[6, m] = noise[0, n]
-        out[7, m] = noise[1, n]
-        out[8, m] = noise[2, n]
-        if coherent or n_pulses == 1:
-            s_eq = n_pulses * s
-        else:
-            q = n_pulses * s * s / (1.0 + 2.0 * s)
-            s_eq = q + np.sqrt(q * q + q)
-        root = np.sqrt(2.0 * s_eq)
-        out[9, m] = 299_792_458.0 / (two_b * root)
-        out[10, m] = bw_rad / (1.6 * root)
-        out[11, m] = wl / (two_dwell * root)
-        sa = along * length
-        sc = across * beam
-        out[12, m] = sa * glint[j, 0]
-        out[13, m] = sc * glint[j, 1]
-        m += 1
-    return out, ids
-
-
-@njit(cache=True)
-def centroids(ids, tp, own, prep, sin_h, cos_h, cos_a, sin_a, along, across):
-    """(D, 2) echo centroid relative to the own ship, and the four legs of the glint sigmas' hypots
-    (rows of (4, D): along-range pair, across-range pair)."""
-    d = ids.size
-    cen = np.empty((d, 2))
-    legs = np.empty((4, d))
-    for m in range(d):
-        a = prep[12, m]
-        c = prep[13, m]
-        s = sin_h[m]
-        co = cos_h[m]
-        j = ids[m]
-        cen[m, 0] = tp[j, 0] + (a * s + c * co) - own[0]
-        cen[m, 1] = tp[j, 1] + (a * co - c * s) - own[1]
-        sa = along * prep[4, m]
-        sc = across * prep[5, m]
-        legs[0, m] = sa * cos_a[m]
-        legs[1, m] = sc * sin_a[m]
-        legs[2, m] = sa * sin_a[m]
-        legs[3, m] = sc * cos_a[m]
-    return cen, legs
-
-
-@njit(cache=True)
-def measure_final(ids, prep, cen, r_c, b_true, sr, sb, g_r, g_x, tv, vown, range_bias, quantised, cell,
-                  bearing_bias, gyro, vu, cell_var, range_bias_var, bias_var_b):
-    """Measured range (biased, quantised), bearing (before wrapping), aliased range rate, the stated sigmas
-    and the random position sigma of each detection: rows of (6, D)."""
-    d = ids.size
-    out = np.empty((6, d))
-    for m in range(d):
-        j = ids[m]
-        r_m = r_c[m] + sr[m] * prep[6, m] + range_bias
-        if quantised:
-            r_m = (np.floor(r_m / cell) + 0.5) * cell
-        r_m = _maximum(r_m, 0.0)
-        b_m = b_true[m] + sb[m] * prep[7, m] + bearing_bias + gyro  # wrapped by the caller (wrap_angle)
-        inv = _maximum(r_c[m], 1e-9)
-        dot = 0.0
-        dot += cen[m, 0] / inv * (tv[j, 0] - vown[0])
-        dot += cen[m, 1] / inv * (tv[j, 1] - vown[1])
-        rr = (dot + prep[11, m] * prep[8, m] + vu) % (2.0 * vu) - vu
-        r = prep[0, m]
-        srm, sbm, grm, gxm = sr[m], sb[m], g_r[m], g_x[m]
-        out[0, m] = r_m
-        out[1, m] = b_m
-        out[2, m] = rr
-        out[3, m] = np.sqrt(srm * srm + grm * grm + cell_var + range_bias_var)
-        q = gxm / _maximum(r, 1.0)
-        out[4, m] = np.sqrt(sbm * sbm + q * q + bias_var_b)
-        rs = r * sbm
-        out[5, m] = np.sqrt((srm * srm + grm * grm + cell_var + rs * rs + gxm * gxm) / 2.0)
     return out
 
 

@@ -1,0 +1,301 @@
+"""The fused numba stages of one scan of the realistic radar (:meth:`pytest_mass.sensors.radar.Radar.scan`).
+
+Issue 19: a scan of three targets made some eighty NumPy, generator and kernel calls on arrays of a few
+elements, so its cost (about 250 us) was call overhead. Here the scan is six kernels between the calls
+that must stay NumPy calls, each covering the arithmetic between two of them:
+
+1. :func:`clutter_angles`: the clutter plots' cells, offsets and bearings (as ``radar_kernels.clutter_plots``)
+   and one angle array, the targets' headings followed by the plots' compass bearings, so that one ``np.sin``
+   and one ``np.cos`` serve the hull occlusion, the echo centroids and the plots' unit vectors;
+2. :func:`candidates`: range, range gate and hull occlusion of every target, and the gathered candidates;
+3. :func:`snr_inputs`: the aspect (wrapped), the clutter interpolation, and the bases and exponents of one
+   ``np.power`` call for D_kt^1.5, R^4 and 10^(A_w / 10);
+4. :func:`scan_snr`: the SNR with the Swerling I factor and the non-centrality of the detection draws;
+5. :func:`measure_front` / :func:`measure_end`: the measurement of the detected echoes around the one
+   ``np.arctan2`` of their centroids (and the roll error's NumPy calls);
+6. :func:`finish`: the window velocity fit and the output columns, clutter plots appended.
+
+Bit-identical to the NumPy formulation they replace (the former ``Radar.scan``, kept as the oracle in
+tests/test_radar_scan_forms.py): the same rules as :mod:`pytest_mass.sensors.radar_kernels` (IEEE-exact
+operations in the order of the NumPy expressions, no fastmath). Every transcendental function that NumPy
+evaluates with SIMD code (sin, cos, arctan2, power, log10) stays a NumPy call; one call over the
+concatenation of several of the former calls' inputs gives each element the value the separate calls gave
+(the SIMD functions compute each lane alone; tested). ``hypot`` is libm's in both NumPy and numba, and
+numba's ``np.interp`` is NumPy's algorithm (both tested bit for bit). Angles are wrapped between the kernels, by
+``interfaces.wrap_angle`` (the one helper).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from pytest_mass.sensors.radar_kernels import (
+    HULL_MARGIN_M,
+    _maximum,
+    _slab_hit,
+    gather,
+    window_fit,
+)
+
+
+@njit(cache=True)
+def clutter_angles(u, n, cdf, range_m, resolution_m, th, heading):
+    """Ranges and bow-relative bearings of n clutter plots from 3 n uniforms (``radar_kernels.clutter_plots``),
+    and the angles whose sines and cosines the scan needs: the k headings, then heading + each plot's bearing."""
+    k = th.size
+    r = np.empty(n)
+    b = np.empty(n)
+    ang = np.empty(k + n)
+    for j in range(k):
+        ang[j] = th[j]
+    last = range_m.size - 1
+    for i in range(n):
+        cell = min(np.searchsorted(cdf, u[i]), last)
+        r[i] = range_m[cell] + (u[n + i] - 0.5) * resolution_m
+        b[i] = u[2 * n + i] * 2.0 * np.pi
+        ang[k + i] = heading + b[i]
+    return r, b, ang
+
+
+@njit(cache=True)
+def candidates(own, tp, th, sin_a, cos_a, lengths, beams, min_r, max_r, occlude, gamma, dkt_coeff, with_cand):
+    """The targets relative to the own ship and their range (``rel``, ``rng_true``), the indices of those
+    within [min_r, max_r] whose ray crosses no other hull (``radar_kernels.visible_targets``), the clutter
+    plots' unit vectors from the angles' sines and cosines past the k headings (``uc``, (n, 2)), and, when
+    ``with_cand`` (no land to test), the gathered candidates (``radar_kernels.gather``)."""
+    k = tp.shape[0]
+    rel = np.empty((k, 2))
+    rng_true = np.empty(k)
+    for j in range(k):
+        rel[j, 0] = tp[j, 0] - own[0]
+        rel[j, 1] = tp[j, 1] - own[1]
+        rng_true[j] = math.hypot(rel[j, 0], rel[j, 1])
+    keep = np.empty(k, np.int64)
+    m = 0
+    for j in range(k):
+        r = rng_true[j]
+        if not (r >= min_r and r <= max_r):
+            continue
+        hit = False
+        if occlude:
+            d0 = tp[j, 0] - own[0]
+            d1 = tp[j, 1] - own[1]
+            for i in range(k):
+                if i == j:
+                    continue
+                rad = (0.5 * (lengths[i] + beams[i]) + HULL_MARGIN_M) * r
+                w0 = rel[i, 0]
+                w1 = rel[i, 1]
+                along = w0 * d0 + w1 * d1
+                if not (abs(w0 * d1 - w1 * d0) <= rad and along >= -rad and along <= r * r + rad):
+                    continue
+                if _slab_hit(d0, d1, own[0] - tp[i, 0], own[1] - tp[i, 1], sin_a[i], cos_a[i],
+                             lengths[i] / 2.0, beams[i] / 2.0):
+                    hit = True
+                    break
+        if not hit:
+            keep[m] = j
+            m += 1
+    idx = keep[:m].copy()
+    n_c = sin_a.size - k
+    uc = np.empty((n_c, 2))
+    for i in range(n_c):
+        uc[i, 0] = sin_a[k + i]
+        uc[i, 1] = cos_a[k + i]
+    cand = gather(idx if with_cand else idx[:0], rng_true, rel, th, lengths, beams, gamma, dkt_coeff)
+    return idx, rel, rng_true, uc, cand
+
+
+@njit(cache=True)
+def snr_inputs(brg, cand, clutter_range_m, interference, clutter):
+    """The aspect before wrapping, brg + pi - heading, the interference in
+    the candidate's cell (``np.interp`` over the clutter table; the range itself without clutter) and the
+    bases and exponents of the one power call: D_kt^1.5, R^4, 10^(A_w / 10), in that order."""
+    n = cand.shape[1]
+    aspect = np.empty(n)
+    base = np.empty(3 * n)
+    expo = np.empty(3 * n)
+    for i in range(n):
+        aspect[i] = brg[i] + np.pi - cand[3, i]
+        base[i] = cand[6, i]
+        expo[i] = 1.5
+        base[n + i] = cand[0, i]
+        expo[n + i] = 4.0
+        base[2 * n + i] = 10.0
+        expo[2 * n + i] = cand[7, i]
+    ip = np.interp(cand[0], clutter_range_m, interference) if clutter else cand[0].copy()
+    return aspect, base, expo, ip
+
+
+@njit(cache=True)
+def scan_snr(median_k, pw, cand, sin_a, cos_a, ip, const, clutter, fluct, use_fluct, two_n):
+    """SNR = C sigma / R^4 / L_w (/ (1 + CNR)), times this scan's Swerling I factor when ``use_fluct``
+    (``radar_kernels.mean_snr``, then the product), and the non-centrality 2 N max(S, 0) of each echo."""
+    n = cand.shape[1]
+    snr = np.empty(n)
+    nonc = np.empty(n)
+    for i in range(n):
+        tl = cand[4, i]
+        tb = cand[5, i]
+        g = math.pi * (tl * abs(sin_a[i]) + tb * abs(cos_a[i])) / (2.0 * (tl + tb))
+        s = const * (median_k * pw[i] * g) / pw[n + i] / pw[2 * n + i]
+        if clutter:
+            s = s / (1.0 + ip[i])
+        if use_fluct:
+            s = s * fluct[i]
+        snr[i] = s
+        nonc[i] = two_n * _maximum(s, 0.0)
+    return snr, nonc
+
+
+@njit(cache=True)
+def measure_front(det, idx, cand, snr, aspect, sin_a, cos_a, sin_h, cos_h, noise, glint, tp, own, n_pulses,
+                  coherent, two_b, bw_rad, wl, two_dwell, along, across, floor_r, floor_b):
+    """The detected echoes: the rows of ``radar_kernels.measure_prep`` (14, D) and their indices, the sigmas
+    with the accuracy floors (``hypot``), the echo centroids relative to the own ship (D, 2; with the
+    headings' and aspects' sines and cosines of the candidates), their range and the glint sigmas'
+    hypots (``Radar._measure_real`` before its arctan2): (prep, ids, cen, rows (5, D) r_c sr sb g_r g_x)."""
+    d = 0
+    for n in range(det.size):
+        if det[n]:
+            d += 1
+    out = np.empty((14, d))
+    ids = np.empty(d, np.int64)
+    cen = np.empty((d, 2))
+    rows = np.empty((5, d))
+    m = 0
+    for n in range(det.size):
+        if not det[n]:
+            continue
+        j = idx[n]
+        ids[m] = j
+        s = snr[n]
+        out[0, m] = cand[0, n]
+        out[1, m] = s
+        out[2, m] = aspect[n]
+        out[3, m] = cand[3, n]
+        length = cand[4, n]
+        beam = cand[5, n]
+        out[4, m] = length
+        out[5, m] = beam
+        out[6, m] = noise[0, n]
+        out[7, m] = noise[1, n]
+        out[8, m] = noise[2, n]
+        if coherent or n_pulses == 1:
+            s_eq = n_pulses * s
+        else:
+            q = n_pulses * s * s / (1.0 + 2.0 * s)
+            s_eq = q + np.sqrt(q * q + q)
+        root = np.sqrt(2.0 * s_eq)
+        out[9, m] = 299_792_458.0 / (two_b * root)
+        out[10, m] = bw_rad / (1.6 * root)
+        out[11, m] = wl / (two_dwell * root)
+        sa = along * length
+        sc = across * beam
+        a = sa * glint[j, 0]
+        c = sc * glint[j, 1]
+        out[12, m] = a
+        out[13, m] = c
+        sh = sin_h[j]
+        ch = cos_h[j]
+        cen[m, 0] = tp[j, 0] + (a * sh + c * ch) - own[0]
+        cen[m, 1] = tp[j, 1] + (a * ch - c * sh) - own[1]
+        ca = cos_a[n]
+        sn = sin_a[n]
+        rows[0, m] = math.hypot(cen[m, 0], cen[m, 1])
+        rows[1, m] = math.hypot(out[9, m], floor_r)
+        rows[2, m] = math.hypot(out[10, m], floor_b)
+        rows[3, m] = math.hypot(sa * ca, sc * sn)
+        rows[4, m] = math.hypot(sa * sn, sc * ca)
+        m += 1
+    return out, ids, cen, rows
+
+
+@njit(cache=True)
+def measure_end(ids, prep, cen, rows, b_true, tv, vown, range_bias, quantised, cell, bearing_bias, gyro, vu,
+                cell_var, range_bias_var, bias_var_b, clutter_b):
+    """``radar_kernels.measure_final``: rows (6, D) measured range, bearing (unwrapped), aliased range rate,
+    stated range and bearing sigmas, random position sigma; and the bearings to wrap, the detections'
+    followed by the clutter plots' (D + n,)."""
+    d = ids.size
+    out = np.empty((6, d))
+    bw = np.empty(d + clutter_b.size)
+    for i in range(clutter_b.size):
+        bw[d + i] = clutter_b[i]
+    for m in range(d):
+        j = ids[m]
+        r_c = rows[0, m]
+        srm, sbm, grm, gxm = rows[1, m], rows[2, m], rows[3, m], rows[4, m]
+        r_m = r_c + srm * prep[6, m] + range_bias
+        if quantised:
+            r_m = (np.floor(r_m / cell) + 0.5) * cell
+        r_m = _maximum(r_m, 0.0)
+        b_m = b_true[m] + sbm * prep[7, m] + bearing_bias + gyro
+        inv = _maximum(r_c, 1e-9)
+        dot = 0.0
+        dot += cen[m, 0] / inv * (tv[j, 0] - vown[0])
+        dot += cen[m, 1] / inv * (tv[j, 1] - vown[1])
+        rr = (dot + prep[11, m] * prep[8, m] + vu) % (2.0 * vu) - vu
+        r = prep[0, m]
+        out[0, m] = r_m
+        out[1, m] = b_m
+        out[2, m] = rr
+        out[3, m] = np.sqrt(srm * srm + grm * grm + cell_var + range_bias_var)
+        q = gxm / _maximum(r, 1.0)
+        out[4, m] = np.sqrt(sbm * sbm + q * q + bias_var_b)
+        rs = r * sbm
+        out[5, m] = np.sqrt((srm * srm + grm * grm + cell_var + rs * rs + gxm * gxm) / 2.0)
+        bw[m] = b_m
+    return out, bw
+
+
+@njit(cache=True)
+def finish(t_s, ids, meas, bearings, snr, sin_b, cos_b, own, hist_t, hist_p, hist_i, depth, window_s, period_s,
+           clutter_r, uc, mv, z, s_r, s_b, s_v, snr_c, vu):
+    """``bearings``: the wrapped bearings of the detections, then of the clutter plots. The window fit (``radar_kernels.window_fit``) and the scan's output (``radar_kernels.with_clutter``,
+    aliased): rows (7, N) range, bearing, range rate, range / bearing / velocity sigma, SNR; velocity and
+    position (N, 2); truth indices (N,); and whether every SNR is > 0 (then its log needs no errstate)."""
+    d = ids.size
+    n = clutter_r.size
+    pos, vel, svel = window_fit(t_s, ids, meas[0], sin_b, cos_b, own, meas[5], hist_t, hist_p, hist_i, depth,
+                                window_s, period_s)
+    cols = np.empty((7, d + n))
+    vel_o = np.empty((d + n, 2))
+    pos_o = np.empty((d + n, 2))
+    idx_o = np.empty(d + n, np.int64)
+    positive = True
+    for i in range(d):
+        cols[0, i] = meas[0, i]
+        cols[1, i] = bearings[i]
+        cols[2, i] = meas[2, i]
+        cols[3, i] = meas[3, i]
+        cols[4, i] = meas[4, i]
+        cols[5, i] = svel[i]
+        cols[6, i] = snr[i]
+        positive = positive and snr[i] > 0.0
+        vel_o[i, 0] = vel[i, 0]
+        vel_o[i, 1] = vel[i, 1]
+        pos_o[i, 0] = pos[i, 0]
+        pos_o[i, 1] = pos[i, 1]
+        idx_o[i] = ids[i]
+    for i in range(n):
+        q = d + i
+        rate = -mv[i] + s_v * z[i]
+        rate = (rate + vu) % (2.0 * vu) - vu
+        cols[0, q] = clutter_r[i]
+        cols[1, q] = bearings[q]
+        cols[2, q] = rate
+        cols[3, q] = s_r
+        cols[4, q] = s_b
+        cols[5, q] = np.nan
+        cols[6, q] = snr_c
+        positive = positive and snr_c > 0.0
+        vel_o[q, 0] = np.nan
+        vel_o[q, 1] = np.nan
+        pos_o[q, 0] = own[0] + uc[i, 0] * clutter_r[i]
+        pos_o[q, 1] = own[1] + uc[i, 1] * clutter_r[i]
+        idx_o[q] = -1
+    return cols, vel_o, pos_o, idx_o, positive
