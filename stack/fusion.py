@@ -33,6 +33,7 @@ from scipy.optimize import linear_sum_assignment
 from pytest_mass.interfaces import RadarDetections, TrackReport
 
 from .kalman import KalmanCV, cv_matrices, predict_many, update_many
+from .scan_kernels import gate_pairs, is_matching, merge_pairs, pair_mahalanobis
 
 __all__ = ["KalmanCV", "Track", "Tracker", "TrackerConfig", "cv_matrices", "polar_to_enu"]
 
@@ -140,6 +141,15 @@ def gate_screen(y: np.ndarray, tr_a: np.ndarray, tr_b: np.ndarray, bound: float)
     for k in range(1, y.shape[-1]):
         yy = yy + y[..., k] * y[..., k]
     return np.nonzero(~(yy > bound * (tr_a[:, None] + tr_b[None, :])))
+
+
+def _separate(d2: np.ndarray, cost: np.ndarray, i: np.ndarray, j: np.ndarray, gated: np.ndarray, n_rows: int,
+              n_cols: int) -> bool:
+    """Whether ``linear_sum_assignment`` of the candidates' costs (1e9 elsewhere, plus a bias below 1e3 per row)
+    keeps exactly the gated pairs, so it need not run: no NaN distance (NaN pairs pass the caller's filter), finite
+    costs, and no two gated pairs share a row or a column (then each gated pair, at most ~1e2 against 1e9, is in
+    every optimal assignment, and every other pair it makes is outside the gate)."""
+    return not np.isnan(d2).any() and bool(np.isfinite(cost).all()) and is_matching(i, j, gated, n_rows, n_cols)
 
 
 def _mahalanobis2(y: np.ndarray, S: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -307,23 +317,23 @@ class Tracker:
         else:
             X = np.array([trk.kf.x[:2] for trk in self.tracks])
             Pp = np.array([trk.kf.P[:2, :2] for trk in self.tracks])
-        # y = z - H x  (every track i against every detection j)
-        y = meas.z[None, :, :] - X[:, None, :]
-        # S = H P H' + R and d2 = y' S^-1 y (gate: d2 <= gate_chi2) of the pairs that can gate: d2 >= |y|^2 / trace(S),
-        # so a pair with |y|^2 > 2 gate trace(S) is outside the gate (and keeps d2 = inf: the same assignment)
-        i, j = gate_screen(y, Pp[:, 0, 0] + Pp[:, 1, 1], meas.R[:, 0, 0] + meas.R[:, 1, 1], 2.0 * cfg.gate_chi2)
-        d2c, detc = _mahalanobis2(y[i, j], Pp[i] + meas.R[j])
-        d2 = np.full((n_trk, n_det), np.inf)
-        det = np.ones((n_trk, n_det))
-        d2[i, j], det[i, j] = d2c, detc
+        # y = z - H x (every track i against every detection j), S = H P H' + R and d2 = y' S^-1 y (gate: d2 <=
+        # gate_chi2) of the pairs that can gate: d2 >= |y|^2 / trace(S), so a pair with |y|^2 > 2 gate trace(S) is
+        # outside the gate (and keeps d2 = inf: the same assignment); one kernel (gate_screen, _mahalanobis2)
+        d2, det, i, j, d2c, detc = gate_pairs(meas.z, X, Pp, meas.R, 2.0 * cfg.gate_chi2)
         # cost = d2 + ln|S| inside the gate (GNN on the likelihood), 1e9 outside
-        cost = np.full((n_trk, n_det), 1e9)
-        cost[i, j] = np.where(d2c <= cfg.gate_chi2, d2c + np.log(detc), 1e9)
-        # confirmed tracks pick first; tentative ones may only take what is left
-        bias = np.array([0.0 if trk.confirmed else 1e3 for trk in self.tracks])[:, None]
-        # GNN: linear_sum_assignment on the d2 cost
-        rows, cols = linear_sum_assignment(cost + bias)
-        pairs = [(i, j) for i, j in zip(rows.tolist(), cols.tolist(), strict=True) if not d2[i, j] > cfg.gate_chi2]
+        gated = d2c <= cfg.gate_chi2
+        cc = np.where(gated, d2c + np.log(detc), 1e9)
+        if _separate(d2c, cc, i, j, gated, n_trk, n_det):  # the assignment is the gated pairs themselves
+            pairs = list(zip(i[gated].tolist(), j[gated].tolist(), strict=True))
+        else:
+            cost = np.full((n_trk, n_det), 1e9)
+            cost[i, j] = cc
+            # confirmed tracks pick first; tentative ones may only take what is left
+            bias = np.array([0.0 if trk.confirmed else 1e3 for trk in self.tracks])[:, None]
+            # GNN: linear_sum_assignment on the d2 cost
+            rows, cols = linear_sum_assignment(cost + bias)
+            pairs = [(i, j) for i, j in zip(rows.tolist(), cols.tolist(), strict=True) if not d2[i, j] > cfg.gate_chi2]
         for i, j in pairs:
             trk = self.tracks[i]
             trk.llr = min(cfg.llr_cap, trk.llr + self._hit_llr(float(d2[i, j]), float(det[i, j]),
@@ -470,51 +480,55 @@ class Tracker:
             var_v = np.where(pok, psig**2, cfg.init_velocity_sigma_mps**2)
             # x_pred = z_prev + v dt  (v = the radar's velocity, else 0)
             pred = pz + np.where(pok[:, None], pv, 0.0) * dt
-            # S = R_prev + R + sigma_v^2 dt^2 I
-            S = pR[:, None] + R[free][None] + (var_v * dt * dt)[:, None, None, None] * np.eye(2)
-            # y = z - x_pred
-            y = z[free][None, :, :] - pred[:, None, :]
-            # d2 = y' S^-1 y  (gate: d2 <= gate_chi2)
-            d2, det = _mahalanobis2(y, S)
-            cost = np.where(d2 <= cfg.gate_chi2, d2 + np.log(det), 1e9)
-            # GNN: linear_sum_assignment on the d2 cost
-            rows, cols = linear_sum_assignment(cost)
-            F, Q = self._cv(dt)
-            for i, jj in zip(rows, cols, strict=True):
-                if d2[i, jj] > cfg.gate_chi2:
-                    continue
-                self._start_track(meas, int(free[jj]), pz[i], pR[i], pv[i], bool(pok[i]), float(var_v[i]),
-                                  float(pamp[i]), float(d2[i, jj]), float(det[i, jj]), F, Q, t)
-                used[jj] = True
+            # S = R_prev + R + sigma_v^2 dt^2 I, y = z - x_pred, d2 = y' S^-1 y  (gate: d2 <= gate_chi2): one kernel
+            d2, det = pair_mahalanobis(pz, pR, pred, var_v * dt * dt, z[free], R[free])
+            gated = d2 <= cfg.gate_chi2
+            cost = np.where(gated, d2 + np.log(det), 1e9)
+            gi, gj = np.nonzero(gated)
+            if _separate(d2, cost, gi, gj, np.ones(len(gi), bool), *d2.shape):  # the GNN keeps the gated pairs
+                rows, cols = gi, gj
+            else:  # GNN: linear_sum_assignment on the d2 cost (NaN distances pass: not above the gate)
+                rows, cols = linear_sum_assignment(cost)
+                keep = ~(d2[rows, cols] > cfg.gate_chi2)
+                rows, cols = rows[keep], cols[keep]
+            if len(rows):
+                self._start_tracks(meas, free[cols], rows, (pz, pR, pv, pok, var_v, pamp), d2[rows, cols],
+                                   det[rows, cols], *self._cv(dt), t)
+                used[cols] = True
         rest = free[~used]
         self._pending = (z[rest], R[rest], meas.vel[rest], meas.v_ok[rest], meas.sig_v[rest], meas.amp[rest])
         self._pending_t = t
 
-    def _start_track(self, meas: _Measurements, j: int, pz: np.ndarray, pR: np.ndarray, pv: np.ndarray,
-                     pok: bool, var_v: float, pamp: float, d2: float, det: float, F: np.ndarray, Q: np.ndarray,
-                     t: float) -> None:
-        """A tentative track from the pending detection (``pz``, ``pR``, ...) and detection ``j``."""
+    def _start_tracks(self, meas: _Measurements, js: np.ndarray, rows: np.ndarray, pending: tuple[np.ndarray, ...],
+                      d2: np.ndarray, det: np.ndarray, F: np.ndarray, Q: np.ndarray, t: float) -> None:  # noqa: N803
+        """Tentative tracks from the pending detections ``rows`` (of ``pending``: z, R, velocity, its validity, sigma_v^2,
+        amplitude LLR) and the detections ``js``, in order; their filters predicted and updated as stacks (the
+        numbers of one track after the other, ``kalman``)."""
         cfg = self.config
-        # x0 = [z_prev, v]  (v = the radar's velocity, else 0)
-        x0 = np.array([pz[0], pz[1], 0.0, 0.0])
-        # P0 = blockdiag(R_prev, sigma_v^2 I)
-        P = np.zeros((4, 4))
-        P[:2, :2] = pR
-        if pok:
-            x0[2:] = pv
-        P[2, 2] = P[3, 3] = var_v
-        kf = KalmanCV(x0, P)
+        pz, pR, pv, pok, var_v, pamp = (a[rows] for a in pending)
+        n = len(rows)
+        # x0 = [z_prev, v]  (v = the radar's velocity, else 0); P0 = blockdiag(R_prev, sigma_v^2 I)
+        x0 = np.zeros((n, 4))
+        x0[:, :2] = pz
+        x0[pok, 2:] = pv[pok]
+        P = np.zeros((n, 4, 4))
+        P[:, :2, :2] = pR
+        P[:, 2, 2] = P[:, 3, 3] = var_v
         # x = F x, P = F P F' + Q
-        kf.predict(F=F, Q=Q)
-        trk = Track(self._next_id, kf, t)
-        self._next_id += 1
-        beta_j = float(meas.beta[j])
-        llr0 = self._hit_llr(0.0, float(pR[0, 0] * pR[1, 1] - pR[0, 1] ** 2), beta_j, pamp)
-        trk.llr = llr0 + self._hit_llr(d2, det, beta_j, float(meas.amp[j]))
-        trk.llr = min(trk.llr, cfg.llr_confirm - 1e-6)  # two hits never confirm on their own
-        trk.llr_peak = trk.llr
-        self._update_track(trk, meas.z[j], meas.R[j], meas.vel[j], bool(meas.v_ok[j]), float(meas.sig_v[j]))
-        self.tracks.append(trk)
+        x0, P = predict_many(x0, P, F, Q)
+        new = []
+        for k, (j, d2k, detk, pa, r) in enumerate(zip(js.tolist(), d2.tolist(), det.tolist(), pamp.tolist(),
+                                                      pR.tolist(), strict=True)):
+            trk = Track(self._next_id, KalmanCV(x0[k], P[k]), t)
+            self._next_id += 1
+            beta_j = float(meas.beta[j])
+            llr0 = self._hit_llr(0.0, r[0][0] * r[1][1] - r[0][1] ** 2, beta_j, pa)
+            trk.llr = llr0 + self._hit_llr(d2k, detk, beta_j, float(meas.amp[j]))
+            trk.llr = min(trk.llr, cfg.llr_confirm - 1e-6)  # two hits never confirm on their own
+            trk.llr_peak = trk.llr
+            new.append(trk)
+        self._update_tracks(new, js.tolist(), meas)
+        self.tracks.extend(new)
 
     def _merge(self, tracks: list[Track]) -> list[Track]:
         """Drop the younger of two confirmed tracks that describe the same ship."""
@@ -522,14 +536,10 @@ class Tracker:
         if len(conf) < 2:
             return tracks
         drop: set[int] = set()
-        # candidate pairs (a < b) by a vectorised test with a margin, then the exact test in pair order
-        x = np.array([t.kf.x for t in conf]).T.copy()  # (4, C) (the drops of the plain double loop, in O(1) NumPy calls)
-        de, dn = x[0][:, None] - x[0][None, :], x[1][:, None] - x[1][None, :]
-        near = de * de + dn * dn < (1.001 * self.config.merge_distance_m) ** 2
-        if near.sum() > len(conf):  # some pair besides the diagonal is close: its velocities too
-            dve, dvn = x[2][:, None] - x[2][None, :], x[3][:, None] - x[3][None, :]
-            near &= dve * dve + dvn * dvn < 2.002**2
-        for a, b in zip(*np.nonzero(np.triu(near, 1)), strict=True):
+        # candidate pairs (a < b) by a test with a margin (one kernel), then the exact test in pair order (the drops
+        # of the plain double loop)
+        ia, ib = merge_pairs(np.array([t.kf.x for t in conf]), (1.001 * self.config.merge_distance_m) ** 2, 2.002**2)
+        for a, b in zip(ia.tolist(), ib.tolist(), strict=True):
             ta, tb = conf[a], conf[b]
             if ta.track_id in drop or tb.track_id in drop:
                 continue

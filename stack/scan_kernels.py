@@ -1,0 +1,277 @@
+"""The per-scan numba kernels of the tracker and the awareness, bit-identical to the Python/NumPy forms they replace.
+
+Issue 19: the tracker's gating (:func:`gate_pairs`), the initiation's pair distances (:func:`pair_mahalanobis`),
+the merge test's candidate pairs (:func:`merge_pairs`) and the awareness' CPA geometry of every track
+(:func:`cpa_geometry`, :func:`cpa_sigma`) ran as many tiny NumPy calls or as Python per track. The kernels do
+the same IEEE operations in the same order (no fastmath), so every result is the same to the last bit:
+``math.atan2``, ``math.sqrt`` and the float modulo of :func:`pytest_mass.interfaces.wrap_angle` are the C
+library's / Python's here too; ``math.hypot`` is not (numba calls the C library's ``hypot``, CPython 3.11 has
+its own, ``Modules/mathmodule.c`` ``vector_norm``), so :func:`py_hypot` is CPython's algorithm (Veltkamp-Dekker
+squaring, compensated sum, differential correction of the square root). NumPy's ``log`` and the BLAS products
+(the Kalman filter, the DCPA variance) stay in NumPy: its SIMD ``log`` and OpenBLAS' fused multiply-adds round
+differently. ``tests/test_stack_scan_kernels.py`` keeps the former forms as oracles.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_TWO_PI = 2.0 * math.pi
+_DBL_MIN = 2.2250738585072014e-308
+_VELTKAMP = 134217729.0  # 2**27 + 1
+
+
+@njit(cache=True, inline="always")
+def _sq(x):  # pragma: no cover - jit
+    """Dekker's exact product x * x as (hi, lo) (CPython 3.11 ``dl_mul`` with ``dl_split``)."""
+    t = x * _VELTKAMP
+    hi = t - (t - x)
+    lo = x - hi
+    p = hi * hi
+    q = hi * lo + lo * hi
+    z = p + q
+    return z, p - z + q + lo * lo
+
+
+@njit(cache=True, inline="always")
+def _mul_neg(h):  # pragma: no cover - jit
+    """Dekker's exact product (-h) * h as (hi, lo)."""
+    t = -h * _VELTKAMP
+    xh = t - (t + h)
+    xl = -h - xh
+    t = h * _VELTKAMP
+    yh = t - (t - h)
+    yl = h - yh
+    p = xh * yh
+    q = xh * yl + xl * yh
+    z = p + q
+    return z, p - z + q + xl * yl
+
+
+@njit(cache=True)
+def _norm2(x0, x1, mx):  # pragma: no cover - jit
+    _, e = math.frexp(mx)
+    if e < -1023:
+        return _DBL_MIN * _norm2(x0 / _DBL_MIN, x1 / _DBL_MIN, mx / _DBL_MIN)
+    scale = math.ldexp(1.0, -e)
+    csum, frac1, frac2 = 1.0, 0.0, 0.0
+    for k in range(2):
+        x = (x0 if k == 0 else x1) * scale
+        hi, lo = _sq(x)
+        s = csum + hi
+        frac2 += hi - (s - csum)
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _mul_neg(h)
+    s = csum + hi
+    frac2 += hi - (s - csum)
+    csum = s
+    frac1 += lo
+    x = csum - 1.0 + (frac1 + frac2)
+    h += x / (2.0 * h)
+    return h / scale
+
+
+@njit(cache=True)
+def py_hypot(a, b):  # pragma: no cover - jit
+    """CPython 3.11's ``math.hypot(a, b)``, bit for bit (not the C library's ``hypot``)."""
+    x0, x1 = abs(a), abs(b)
+    mx = 0.0
+    nan = False
+    if x0 != x0:
+        nan = True
+    elif x0 > mx:
+        mx = x0
+    if x1 != x1:
+        nan = True
+    elif x1 > mx:
+        mx = x1
+    if math.isinf(mx):
+        return mx
+    if nan:
+        return math.nan
+    if mx == 0.0:
+        return mx
+    return _norm2(x0, x1, mx)
+
+
+@njit(cache=True, inline="always")
+def wrap(a, start):  # pragma: no cover - jit
+    """:func:`pytest_mass.interfaces.wrap_angle` of a float (Python's float modulo)."""
+    w = (a - start) % _TWO_PI + start
+    if w >= start + _TWO_PI:
+        w = start
+    return w
+
+
+# ------------------------------------------------------------------------------------------- tracker
+@njit(cache=True)
+def gate_pairs(z, X, Pp, R, bound):  # pragma: no cover - jit
+    """The association's candidate pairs (``fusion.gate_screen`` of y = z - H x with trace(P) + trace(R)) and
+    their squared Mahalanobis distance and determinant (``fusion._mahalanobis2`` of S = P + R), tracks x
+    detections in row-major order; also the full (T, D) ``d2`` (inf off the candidates) and ``det`` (1 there)."""
+    T, D = X.shape[0], z.shape[0]
+    d2 = np.full((T, D), np.inf)
+    det = np.ones((T, D))
+    ci = np.empty(T * D, np.int64)
+    cj = np.empty(T * D, np.int64)
+    cd2 = np.empty(T * D)
+    cdet = np.empty(T * D)
+    n = 0
+    for i in range(T):
+        tr_a = Pp[i, 0, 0] + Pp[i, 1, 1]
+        for j in range(D):
+            y0 = z[j, 0] - X[i, 0]
+            y1 = z[j, 1] - X[i, 1]
+            yy = y0 * y0 + y1 * y1
+            if yy > bound * (tr_a + (R[j, 0, 0] + R[j, 1, 1])):
+                continue
+            s00, s01 = Pp[i, 0, 0] + R[j, 0, 0], Pp[i, 0, 1] + R[j, 0, 1]
+            s10, s11 = Pp[i, 1, 0] + R[j, 1, 0], Pp[i, 1, 1] + R[j, 1, 1]
+            dt = s00 * s11 - s01 * s10
+            dd = (s11 * (y0 * y0) - 2.0 * s01 * y0 * y1 + s00 * (y1 * y1)) / dt
+            d2[i, j], det[i, j] = dd, dt
+            ci[n], cj[n], cd2[n], cdet[n] = i, j, dd, dt
+            n += 1
+    return d2, det, ci[:n], cj[:n], cd2[:n], cdet[:n]
+
+
+@njit(cache=True)
+def pair_mahalanobis(pz, pR, pred, q, z, R):  # pragma: no cover - jit
+    """The initiation's (P, F) ``d2`` and ``det`` of y = z_j - pred_i, S = pR_i + R_j + q_i I
+    (``fusion._mahalanobis2`` of the broadcast NumPy form: the same sums in the same order)."""
+    P, F = pz.shape[0], z.shape[0]
+    d2 = np.empty((P, F))
+    det = np.empty((P, F))
+    for i in range(P):
+        qi = q[i]
+        for j in range(F):
+            s00 = (pR[i, 0, 0] + R[j, 0, 0]) + qi * 1.0
+            s01 = (pR[i, 0, 1] + R[j, 0, 1]) + qi * 0.0
+            s10 = (pR[i, 1, 0] + R[j, 1, 0]) + qi * 0.0
+            s11 = (pR[i, 1, 1] + R[j, 1, 1]) + qi * 1.0
+            y0 = z[j, 0] - pred[i, 0]
+            y1 = z[j, 1] - pred[i, 1]
+            dt = s00 * s11 - s01 * s10
+            det[i, j] = dt
+            d2[i, j] = (s11 * (y0 * y0) - 2.0 * s01 * y0 * y1 + s00 * (y1 * y1)) / dt
+    return d2, det
+
+
+@njit(cache=True)
+def is_matching(ci, cj, ok, n_rows, n_cols):  # pragma: no cover - jit
+    """Whether the pairs ``(ci[k], cj[k])`` with ``ok[k]`` share no row and no column (then the optimal
+    assignment of a cost matrix whose other entries all cost more than the gap to 1e9 contains exactly them)."""
+    row = np.zeros(n_rows, np.bool_)
+    col = np.zeros(n_cols, np.bool_)
+    for k in range(ci.shape[0]):
+        if ok[k]:
+            if row[ci[k]] or col[cj[k]]:
+                return False
+            row[ci[k]] = True
+            col[cj[k]] = True
+    return True
+
+
+@njit(cache=True)
+def merge_pairs(x, d_thr2, v_thr2):  # pragma: no cover - jit
+    """The merge test's candidate pairs a < b (row-major) of the states ``x`` (C, 4): squared position and
+    velocity differences below the thresholds (the vectorised pre-test of ``Tracker._merge``)."""
+    C = x.shape[0]
+    ia = np.empty(C * C, np.int64)
+    ib = np.empty(C * C, np.int64)
+    n = 0
+    for a in range(C):
+        for b in range(a + 1, C):
+            de, dn = x[a, 0] - x[b, 0], x[a, 1] - x[b, 1]
+            if not de * de + dn * dn < d_thr2:
+                continue
+            dve, dvn = x[a, 2] - x[b, 2], x[a, 3] - x[b, 3]
+            if dve * dve + dvn * dvn < v_thr2:
+                ia[n], ib[n] = a, b
+                n += 1
+    return ia[:n], ib[:n]
+
+
+# ------------------------------------------------------------------------------------------- awareness
+@njit(cache=True)
+def cpa_geometry(X, ope, opn, rve, rvn, ve, vn, course, horizon, head_on, overtaking):  # pragma: no cover - jit
+    """Per track of ``X`` (N, 4): the geometry of ``Awareness.update`` (``cpa_with_sigma`` with the route velocity
+    up to its variance, range and range rate, relative bearing, ``cpa`` with the actual velocity, the horizon
+    distance, ``classify_encounter`` as an index into ``awareness.GEOMETRIES``). Returns the (N, 9) floats
+    [tcpa, dcpa, rng, rdot, beta, tcpa_now, dcpa_now, d_eff, low-speed sigma or NaN], the (N,) class index and
+    the (N, 4) gradient of the signed miss distance (zero where the relative speed is below 1e-4 m/s)."""
+    N = X.shape[0]
+    out = np.empty((N, 9))
+    geo = np.empty(N, np.int64)
+    g = np.zeros((N, 4))
+    for k in range(N):
+        pe = X[k, 0] - ope
+        pn = X[k, 1] - opn
+        we = X[k, 2] - rve
+        wn = X[k, 3] - rvn
+        w2 = we * we + wn * wn
+        low = math.nan
+        if w2 < 1e-8:  # cpa_with_sigma: the range never changes
+            tcpa, dcpa = 0.0, py_hypot(pe, pn)
+            low = 0.0  # sqrt(max(0, (P00 + P11) / 2)) in cpa_sigma
+        else:
+            w = math.sqrt(w2)
+            m = (pe * wn - pn * we) / w
+            tcpa = -(pe * we + pn * wn) / w2
+            dcpa = abs(m)
+            g[k, 0], g[k, 1] = wn / w, -we / w
+            g[k, 2], g[k, 3] = -pn / w - m * we / w2, pe / w - m * wn / w2
+        rng = py_hypot(pe, pn)
+        rdot = (pe * we + pn * wn) / (1e-6 if rng < 1e-6 else rng)  # Python's max(rng, 1e-6)
+        bearing = math.atan2(pe, pn)
+        beta = wrap(bearing - course, -math.pi)
+        # cpa() with the actual own velocity
+        ue, un = X[k, 2] - ve, X[k, 3] - vn
+        u2 = ue * ue + un * un
+        if u2 < 1e-12:
+            tn, dn = 0.0, py_hypot(pe, pn)
+        else:
+            tn = -(pe * ue + pn * un) / u2
+            dn = py_hypot(pe + ue * tn, pn + un * tn)
+        d_eff = dcpa
+        if tcpa > horizon:
+            d_eff = py_hypot(pe + we * horizon, pn + wn * horizon)
+        # classify_encounter (0 head_on, 1 crossing_give_way, 2 crossing_stand_on, 3 overtaking, 4 overtaken)
+        if py_hypot(X[k, 2], X[k, 3]) < 0.3:
+            c = 0 if abs(beta) < head_on else (1 if beta >= 0 else 2)
+        else:
+            alpha = wrap(bearing + math.pi - math.atan2(X[k, 2], X[k, 3]), -math.pi)
+            if abs(alpha) > overtaking and abs(beta) < math.pi / 2:
+                c = 3
+            elif abs(beta) > overtaking and abs(alpha) < math.pi / 2:
+                c = 4
+            elif abs(beta) < head_on and abs(alpha) < head_on:
+                c = 0
+            else:
+                c = 1 if beta >= 0 else 2
+        geo[k] = c
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3], out[k, 4] = tcpa, dcpa, rng, rdot, beta
+        out[k, 5], out[k, 6], out[k, 7], out[k, 8] = tn, dn, d_eff, low
+    return out, geo, g
+
+
+@njit(cache=True)
+def cpa_sigma(var_m, low, P):  # pragma: no cover - jit
+    """sigma_DCPA of ``cpa_with_sigma``: ``sqrt(max(var_m, 0))``, or where ``low`` is not NaN (relative speed below
+    1e-4 m/s) ``sqrt(max(0, (P00 + P11) / 2))``, with Python's ``max`` (its first argument unless the second is
+    greater)."""
+    N = var_m.shape[0]
+    out = np.empty(N)
+    for k in range(N):
+        if low[k] == low[k]:
+            v = (P[k, 0, 0] + P[k, 1, 1]) / 2.0
+            out[k] = math.sqrt(v if v > 0.0 else 0.0)
+        else:
+            v = var_m[k]
+            out[k] = math.sqrt(0.0 if v < 0.0 else v)
+    return out

@@ -1,0 +1,148 @@
+"""The per-scan kernels (pytest_mass_baseline.scan_kernels) against the Python / NumPy forms they replaced, bit for bit.
+
+The oracles below are the tracker's and the awareness' code before the kernels (commit 9728014): the kernels do the
+same IEEE operations in the same order, so every output must be identical, not close.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pytest_mass_baseline.fusion import _mahalanobis2, _separate, gate_screen
+from pytest_mass_baseline.scan_kernels import gate_pairs, merge_pairs, pair_mahalanobis, py_hypot, wrap
+from scipy.optimize import linear_sum_assignment
+
+from pytest_mass.interfaces import wrap_angle
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal bit for bit (NaN where NaN, the sign of zeros too)."""
+    a, b = np.asarray(a), np.asarray(b)
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+def _cov(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
+    A = rng.normal(size=(n, 2, 2)) * scale
+    return A @ A.swapaxes(1, 2) + np.eye(2) * scale
+
+
+def test_py_hypot_is_cpythons_hypot() -> None:
+    rng = np.random.default_rng(11)
+    n = 200_000
+    a = rng.normal(size=n) * 10.0 ** rng.integers(-9, 9, n)
+    b = rng.normal(size=n) * 10.0 ** rng.integers(-9, 9, n)
+    a[:8] = [0.0, -0.0, np.inf, np.nan, 1e-310, 5e-324, 1e308, 3.0]
+    b[:8] = [0.0, 0.0, 1.0, 1.0, 1e-311, 0.0, 1e308, -4.0]
+    got = np.array([py_hypot(x, y) for x, y in zip(a.tolist()[:2000], b.tolist()[:2000], strict=True)])
+    want = np.array([math.hypot(x, y) for x, y in zip(a.tolist()[:2000], b.tolist()[:2000], strict=True)])
+    assert _same(got, want)
+    # and on the whole sample through a compiled loop (the C library's hypot differs from CPython's on ~0.1 %)
+    from numba import njit
+
+    many = njit(lambda a, b: np.array([py_hypot(a[k], b[k]) for k in range(a.shape[0])]))
+    want = np.array([math.hypot(x, y) for x, y in zip(a.tolist(), b.tolist(), strict=True)])
+    assert _same(many(a, b), want)
+    assert not _same(np.hypot(a, b), want)  # the reason for py_hypot
+
+
+@pytest.mark.parametrize("start", [-math.pi, 0.0])
+def test_wrap_is_wrap_angle(start: float) -> None:
+    rng = np.random.default_rng(12)
+    a = rng.normal(size=20_000) * 10.0 ** rng.integers(-17, 3, 20_000)
+    a[:6] = [0.0, -0.0, -1e-18, math.pi, -math.pi, 2.0 * math.pi]
+    assert _same(np.array([wrap(x, start) for x in a.tolist()]), np.array([wrap_angle(x, start) for x in a.tolist()]))
+
+
+@pytest.mark.parametrize("n_trk, n_det", [(1, 1), (3, 12), (30, 40), (100, 130), (5, 0)])
+def test_gate_pairs_equal_the_screen_and_mahalanobis(n_trk: int, n_det: int) -> None:
+    rng = np.random.default_rng(n_trk * 1000 + n_det)
+    gate = 11.83
+    X = rng.uniform(-8000.0, 8000.0, (n_trk, 4))[:, :2]  # a strided view, as the tracker's predicted stack
+    Pp = np.ascontiguousarray(_cov(rng, n_trk, 400.0))
+    z = np.vstack((X[: min(n_trk, n_det)] + rng.normal(size=(min(n_trk, n_det), 2)) * 20.0,
+                   rng.uniform(-8000.0, 8000.0, (max(n_det - n_trk, 0), 2))))
+    R = _cov(rng, n_det, 200.0)
+    # the former form (Tracker._associate before the kernel)
+    y = z[None, :, :] - X[:, None, :]
+    i, j = gate_screen(y, Pp[:, 0, 0] + Pp[:, 1, 1], R[:, 0, 0] + R[:, 1, 1], 2.0 * gate)
+    d2c, detc = _mahalanobis2(y[i, j], Pp[i] + R[j])
+    d2 = np.full((n_trk, n_det), np.inf)
+    det = np.ones((n_trk, n_det))
+    d2[i, j], det[i, j] = d2c, detc
+    got = gate_pairs(z, X, Pp, R, 2.0 * gate)
+    for g, w in zip(got, (d2, det, i.astype(np.int64), j.astype(np.int64), d2c, detc), strict=True):
+        assert _same(g, w)
+
+
+@pytest.mark.parametrize("n_p, n_f", [(1, 1), (13, 13), (40, 35)])
+def test_pair_mahalanobis_equals_the_broadcast_form(n_p: int, n_f: int) -> None:
+    rng = np.random.default_rng(n_p * 100 + n_f)
+    pz = rng.uniform(-5000.0, 5000.0, (n_p, 2))
+    pR = _cov(rng, n_p, 300.0)
+    pok = rng.random(n_p) < 0.5
+    pv = rng.normal(size=(n_p, 2)) * 5.0
+    psig = rng.uniform(0.5, 2.0, n_p)
+    dt = 2.5
+    z = np.vstack((pz[: min(n_p, n_f)] + 20.0, rng.uniform(-5000.0, 5000.0, (max(n_f - n_p, 0), 2))))
+    R = _cov(rng, n_f, 150.0)
+    var_v = np.where(pok, psig**2, 8.0**2)
+    pred = pz + np.where(pok[:, None], pv, 0.0) * dt
+    # the former form (Tracker._initiate before the kernel)
+    S = pR[:, None] + R[None] + (var_v * dt * dt)[:, None, None, None] * np.eye(2)
+    y = z[None, :, :] - pred[:, None, :]
+    d2, det = _mahalanobis2(y, S)
+    got = pair_mahalanobis(pz, pR, pred, var_v * dt * dt, z, R)
+    assert _same(got[0], d2) and _same(got[1], det)
+
+
+@pytest.mark.parametrize("n", [2, 5, 40, 120])
+def test_merge_pairs_give_the_drops_of_the_former_pretest(n: int) -> None:
+    rng = np.random.default_rng(n)
+    x = np.column_stack((rng.uniform(-400.0, 400.0, (n, 2)), rng.normal(size=(n, 2)) * 2.0))
+    x[1] = x[0] + (30.0, -20.0, 0.5, -0.4)  # one pair to merge
+    if n > 2:
+        x[-1, 3] = np.nan  # a NaN state never merges
+    d_thr2, v_thr2 = (1.001 * 60.0) ** 2, 2.002**2
+    # the former form (Tracker._merge before the kernel): the pairs it tested exactly, in order
+    xt = x.T.copy()
+    de, dn = xt[0][:, None] - xt[0][None, :], xt[1][:, None] - xt[1][None, :]
+    near = de * de + dn * dn < d_thr2
+    if near.sum() > len(x):
+        dve, dvn = xt[2][:, None] - xt[2][None, :], xt[3][:, None] - xt[3][None, :]
+        near &= dve * dve + dvn * dvn < v_thr2
+    old = list(zip(*(a.tolist() for a in np.nonzero(np.triu(near, 1))), strict=True))
+    new = list(zip(*(a.tolist() for a in merge_pairs(x, d_thr2, v_thr2)), strict=True))
+    assert set(new) <= set(old) and new == [p for p in old if p in set(new)]
+
+    def exact(pairs: list[tuple[int, int]]) -> list[tuple[int, int]]:
+        return [(a, b) for a, b in pairs if math.hypot(x[a, 0] - x[b, 0], x[a, 1] - x[b, 1]) < 60.0
+                and math.hypot(x[a, 2] - x[b, 2], x[a, 3] - x[b, 3]) < 2.0]
+
+    assert exact(new) == exact(old) and len(exact(new)) >= 1
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_separate_pairs_are_the_assignment(seed: int) -> None:
+    """Where _separate holds, linear_sum_assignment (with the tentative rows' bias) returns the gated pairs."""
+    rng = np.random.default_rng(seed)
+    n_r, n_c = rng.integers(1, 12), rng.integers(1, 12)
+    gate = 11.83
+    d2 = np.full((n_r, n_c), np.inf)
+    m = rng.random((n_r, n_c)) < 0.25
+    d2[m] = rng.uniform(0.0, 2.5 * gate, m.sum())
+    det = rng.uniform(1e2, 1e8, (n_r, n_c))
+    i, j = np.nonzero(m)
+    d2c, detc = d2[i, j], det[i, j]
+    gated = d2c <= gate
+    cc = np.where(gated, d2c + np.log(detc), 1e9)
+    cost = np.full((n_r, n_c), 1e9)
+    cost[i, j] = cc
+    bias = np.where(rng.random(n_r) < 0.5, 0.0, 1e3)[:, None]
+    rows, cols = linear_sum_assignment(cost + bias)
+    lsa = [(a, b) for a, b in zip(rows.tolist(), cols.tolist(), strict=True) if not d2[a, b] > gate]
+    if _separate(d2c, cc, i, j, gated, n_r, n_c):
+        assert lsa == list(zip(i[gated].tolist(), j[gated].tolist(), strict=True))
+    else:  # some gated pairs share a row or a column
+        assert len(set(i[gated].tolist())) < gated.sum() or len(set(j[gated].tolist())) < gated.sum()
