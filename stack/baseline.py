@@ -13,7 +13,15 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from pytest_mass.interfaces import Command, Observation, ScenarioContext, Telemetry, TrackReport, wrap_angle
+from pytest_mass.interfaces import (
+    Command,
+    Observation,
+    OwnShipReading,
+    ScenarioContext,
+    Telemetry,
+    TrackReport,
+    wrap_angle,
+)
 
 from .ais_fusion import AisFusion, AisFusionConfig, empty_scan
 from .awareness import Awareness, AwarenessConfig
@@ -22,6 +30,9 @@ from .control import HeadingAutopilot, HeadingAutopilotConfig, SpeedController, 
 from .fusion import Tracker, TrackerConfig
 from .guidance import ILOSGuidance
 from .navigation import OwnShipFilter
+from .perstep import HDG, N_STATE, pack, params, unpack
+from .perstep import control as kernel_control
+from .perstep import step as kernel_step
 from .planning import GlobalPlanner, segment_free
 from .visibility import VisibilityConfig, VisibilityEstimator, rule19_encounter
 
@@ -152,21 +163,54 @@ class BaselineStack:
         self._active_ids: set[int] = set()
         self._last_cdca_s = -math.inf
         self._last_tcpa: dict[int, float] = {}
+        # the per-step kernel's state (perstep.py); the objects above hold it on the Python steps
+        self._x = np.zeros(N_STATE)
+        self._p = params(self)
+        self._seg: dict[str, np.ndarray] = {}
+        self._seg_of: dict[str, list] = {}
+        self._fast = False  # the state is in _x and the next ordinary step may run the kernel
+
+    def _pack(self) -> None:
+        """After a Python step: its state into the kernel's, and whether the kernel can run the next step."""
+        pack(self)
+        guid = self.reroute_guidance if len(self.reroute) and not self.follow_route else self.route_guidance
+        self._fast = self.started and len(guid.waypoints) >= 2
+
+    def _kernel_step(self, reading: OwnShipReading) -> Command:
+        """An ordinary step (no scan) in one compiled call: the Python steps' filter, guidance and control."""
+        x = self._x
+        code, a, b, c, d, e = kernel_step(x, self._p, self._seg["route_guidance"], self._seg["reroute_guidance"],
+                                           reading.position_m, reading.sog_mps, reading.cog_rad, reading.heading_rad,
+                                           reading.yaw_rate_rps, reading.speed_mps, reading.t_s,
+                                           getattr(reading, "gnss_valid", True), reading.shaft_rpm)
+        if code:  # pursuing the goal on a chart: only if the line to it is free with the hull margin
+            free = segment_free(self.context.occupancy, x[0:2].copy(), self.goal, lateral_m=self.half_beam_m)
+            e = b
+            a, b, c, d = kernel_control(x, self._p, c if free else a, e, False, reading.shaft_rpm)
+        self.guidance_heading_rad = c
+        self.desired_heading_rad = d
+        self.desired_speed_mps = e
+        return Command(a, b)
 
     def step(self, observation: Observation) -> Command:
-        own = self.own
         reading = observation.own
-        own.update(reading)
         t = float(observation.t_s)
         self.t_s = t
-        if not self.started:
-            self._start()
         self.tracks_updated = False
-        if observation.ais:
+        if observation.ais:  # AIS and sightings are queued (independent of the own-ship state)
             self.fusion.ingest(observation.ais)
         if observation.sightings:
             self.visibility.ingest(observation.sightings)
-        if observation.radar is not None or self.fusion.tick_due(t, self._last_scan_s, self.scan_period_s):
+        scan = observation.radar is not None or self.fusion.tick_due(t, self._last_scan_s, self.scan_period_s)
+        if self._fast:
+            if not scan:
+                return self._kernel_step(reading)
+            unpack(self)
+        own = self.own
+        own.update(reading)
+        if not self.started:
+            self._start()
+        if scan:
             self._scan(observation)
         # guidance (every step)
         dt = self.dt_s
@@ -191,13 +235,13 @@ class BaselineStack:
         # the reported desired heading is the autopilot's reference (second-order model, feasible) heading
         self.desired_heading_rad = autopilot.psi_ref
         rpm = self.speed_ctl.update(u_d, speed, dt)
+        self._pack()
         return Command(rudder, rpm)
 
     def telemetry(self) -> Telemetry:
-        own = self.own
-        return Telemetry(self.desired_heading_rad, self.desired_speed_mps, self.ca_active,
-                         np.array((own.east_m, own.north_m)), own.heading_rad, self.tracks, self.tracks_updated,
-                         self.global_path, self.reroute, self.visibility.restricted)
+        x = self._x  # the own-ship estimate after either kind of step
+        return Telemetry(self.desired_heading_rad, self.desired_speed_mps, self.ca_active, x[0:2].copy(), x.item(HDG),
+                         self.tracks, self.tracks_updated, self.global_path, self.reroute, self.visibility.restricted)
 
     # --------------------------------------------------------------------------------- internals
     def _start(self) -> None:
