@@ -42,6 +42,8 @@ import numpy as np
 
 from pytest_mass.interfaces import wrap_angle
 
+from .scan_kernels import cpa_geometry, cpa_sigma
+
 
 def cpa(p_rel_m: tuple[float, float], w_rel_mps: tuple[float, float]) -> tuple[float, float]:
     """(TCPA s, DCPA m) of a target at relative position ``p`` moving with relative velocity ``w``.
@@ -122,6 +124,11 @@ def classify_encounter(own_pos_m: tuple[float, float], own_course_rad: float,
     if abs(beta) < head_on_sector_rad and abs(alpha) < head_on_sector_rad:
         return "head_on"
     return "crossing_give_way" if beta >= 0 else "crossing_stand_on"
+
+
+GEOMETRIES = ("head_on", "crossing_give_way", "crossing_stand_on", "overtaking", "overtaken")  # cpa_geometry's classes
+_HEAD_ON_RAD = math.radians(15.0)  # classify_encounter's defaults
+_OVERTAKING_RAD = math.radians(112.5)
 
 
 def closes_ahead(q0_m: tuple[float, float], v_target_mps: tuple[float, float], v_cand: np.ndarray,
@@ -219,29 +226,21 @@ class Awareness:
         """
         cfg = self.config
         seen: set[int] = set()
-        for trk in tracks:
+        tracks = list(tracks)
+        geo, sigma = self._geometry(tracks, own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps)
+        for trk, (tcpa, dcpa, rng, rdot, beta, tcpa_now, dcpa_now, d_eff, _), c, sig in zip(tracks, *geo, sigma,
+                                                                                        strict=True):
             tid = trk.track_id
             seen.add(tid)
-            x = trk.x
-            tcpa, dcpa, sig, _ = cpa_with_sigma(own_pos_m, route_vel_mps, x, trk.P)
-            pe, pn = float(x[0]) - own_pos_m[0], float(x[1]) - own_pos_m[1]
-            we, wn = float(x[2]) - route_vel_mps[0], float(x[3]) - route_vel_mps[1]
-            rng = math.hypot(pe, pn)
-            rdot = (pe * we + pn * wn) / max(rng, 1e-6)
             a = self.state.get(tid)
             if a is None:
                 a = TrackAssessment(tid, tcpa, dcpa, sig, rng, rdot, "none", False)
                 self.state[tid] = a
             a.tcpa_s, a.dcpa_m, a.dcpa_sigma_m, a.range_m, a.range_rate_mps = tcpa, dcpa, sig, rng, rdot
             a.min_range_m = min(a.min_range_m, rng)
-            a.beta_rad = wrap_angle(math.atan2(pe, pn) - own_course_rad)
-            ve, vn = own_vel_mps if own_vel_mps is not None else route_vel_mps
-            a.tcpa_now_s, a.dcpa_now_m = cpa((pe, pn), (float(x[2]) - ve, float(x[3]) - vn))
-            d_eff = dcpa
-            if tcpa > horizon_s:
-                d_eff = math.hypot(pe + we * horizon_s, pn + wn * horizon_s)
-            geometry = classify_encounter(own_pos_m, own_course_rad, (float(x[0]), float(x[1])),
-                                          (float(x[2]), float(x[3])))
+            a.beta_rad = beta
+            a.tcpa_now_s, a.dcpa_now_m = tcpa_now, dcpa_now
+            geometry = GEOMETRIES[c]
             upper = d_eff + cfg.k_sigma * sig
             lower = d_eff - cfg.k_sigma * sig
             if not a.active:
@@ -275,3 +274,23 @@ class Awareness:
             else:
                 self.state[tid].missing_scans = 0
         return {tid: a for tid, a in self.state.items() if tid in seen}
+
+    @staticmethod
+    def _geometry(tracks: list, own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float],
+                  own_course_rad: float, horizon_s: float, own_vel_mps: tuple[float, float] | None
+                  ) -> tuple[tuple[list, list], list[float]]:
+        """Per track: (tcpa, dcpa, range, range rate, beta, tcpa_now, dcpa_now, d_eff, -) and the class index, and
+        sigma_DCPA: :func:`cpa_with_sigma` with the route velocity, :func:`cpa` with the actual one (default: the
+        route velocity), the horizon distance and :func:`classify_encounter`, the same numbers as those calls
+        (``scan_kernels.cpa_geometry``; the variance ``g' P g`` as one stack of the same BLAS products)."""
+        if not tracks:
+            return ([], []), []
+        X = np.array([trk.x for trk in tracks], float).reshape(-1, 4)
+        P = np.array([trk.P for trk in tracks], float).reshape(-1, 4, 4)
+        ve, vn = own_vel_mps if own_vel_mps is not None else route_vel_mps
+        out, cls, g = cpa_geometry(X, float(own_pos_m[0]), float(own_pos_m[1]), float(route_vel_mps[0]),
+                                   float(route_vel_mps[1]), float(ve), float(vn), float(own_course_rad),
+                                   float(horizon_s), _HEAD_ON_RAD, _OVERTAKING_RAD)
+        # var_m = g_m' P g_m (cpa_with_sigma's g_m @ P @ g_m: gemv, then dot, per track)
+        var_m = np.matmul(np.matmul(g[:, None, :], P), g[:, :, None])[:, 0, 0]
+        return (out.tolist(), cls.tolist()), cpa_sigma(var_m, out[:, 8].copy(), P).tolist()

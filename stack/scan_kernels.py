@@ -275,3 +275,22 @@ def cpa_sigma(var_m, low, P):  # pragma: no cover - jit
             v = var_m[k]
             out[k] = math.sqrt(0.0 if v < 0.0 else v)
     return out
+
+
+# ------------------------------------------------------------------------------------------- visibility, CDCA
+@njit(cache=True)
+def track_polar(X, P, ope, opn):  # pragma: no cover - jit
+    """Per track of ``X`` (N, 4), ``P`` (N, 4, 4): the position sigma ``sqrt(max(P00, P11))`` (Python's ``max``), and
+    the range (``math.hypot``) and bearing (``math.atan2``) from the own position (``VisibilityEstimator.update``,
+    the CDCA's obstacles)."""
+    N = X.shape[0]
+    sig = np.empty(N)
+    rng = np.empty(N)
+    brg = np.empty(N)
+    for k in range(N):
+        a, b = P[k, 0, 0], P[k, 1, 1]
+        sig[k] = math.sqrt(b if b > a else a)
+        de, dn = X[k, 0] - ope, X[k, 1] - opn
+        rng[k] = py_hypot(de, dn)
+        brg[k] = math.atan2(de, dn)
+    return sig, rng, brg

@@ -146,3 +146,75 @@ def test_separate_pairs_are_the_assignment(seed: int) -> None:
         assert lsa == list(zip(i[gated].tolist(), j[gated].tolist(), strict=True))
     else:  # some gated pairs share a row or a column
         assert len(set(i[gated].tolist())) < gated.sum() or len(set(j[gated].tolist())) < gated.sum()
+
+
+def _geometry_one_by_one(tracks, own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps):
+    """The former per-track body of Awareness.update (before the kernel), with the module's functions."""
+    from pytest_mass_baseline.awareness import classify_encounter, cpa, cpa_with_sigma
+
+    rows, classes, sigmas = [], [], []
+    for x, P in tracks:
+        tcpa, dcpa, sig, _ = cpa_with_sigma(own_pos_m, route_vel_mps, x, P)
+        pe, pn = float(x[0]) - own_pos_m[0], float(x[1]) - own_pos_m[1]
+        we, wn = float(x[2]) - route_vel_mps[0], float(x[3]) - route_vel_mps[1]
+        rng = math.hypot(pe, pn)
+        rdot = (pe * we + pn * wn) / max(rng, 1e-6)
+        beta = wrap_angle(math.atan2(pe, pn) - own_course_rad)
+        ve, vn = own_vel_mps if own_vel_mps is not None else route_vel_mps
+        tcpa_now, dcpa_now = cpa((pe, pn), (float(x[2]) - ve, float(x[3]) - vn))
+        d_eff = dcpa
+        if tcpa > horizon_s:
+            d_eff = math.hypot(pe + we * horizon_s, pn + wn * horizon_s)
+        rows.append([tcpa, dcpa, rng, rdot, beta, tcpa_now, dcpa_now, d_eff])
+        classes.append(classify_encounter(own_pos_m, own_course_rad, (float(x[0]), float(x[1])),
+                                          (float(x[2]), float(x[3]))))
+        sigmas.append(sig)
+    return rows, classes, sigmas
+
+
+@pytest.mark.parametrize("n", [1, 3, 30, 100])
+@pytest.mark.parametrize("horizon_s, own_vel", [(math.inf, None), (300.0, (1.5, 9.0))])
+def test_awareness_geometry_equals_the_per_track_functions(n: int, horizon_s: float, own_vel) -> None:
+    from pytest_mass_baseline.awareness import GEOMETRIES, Awareness
+
+    class _T:
+        def __init__(self, x: np.ndarray, P: np.ndarray) -> None:
+            self.x, self.P = x, P
+
+    rng = np.random.default_rng(n + (0 if own_vel is None else 7))
+    own, course = (120.5, -33.25), 0.3
+    route_vel = (10.0 * math.sin(course), 10.0 * math.cos(course))
+    X = np.column_stack((rng.uniform(-9000.0, 9000.0, (n, 2)), rng.normal(size=(n, 2)) * 6.0))
+    X[0, 2:] = route_vel  # no relative velocity (the low-speed branch)
+    if n > 2:
+        X[1, 2:] = (0.1, -0.1)  # a target with (almost) no speed
+        X[2, :2] = own  # on top of the own ship
+    A = rng.normal(size=(n, 4, 4)) * 10.0
+    P = A @ A.swapaxes(1, 2)
+    tracks = [_T(X[k].copy(), P[k].copy()) for k in range(n)]
+    (rows, classes), sigmas = Awareness._geometry(tracks, own, route_vel, course, horizon_s, own_vel)
+    w_rows, w_classes, w_sigmas = _geometry_one_by_one([(t.x, t.P) for t in tracks], own, route_vel, course,
+                                                       horizon_s, own_vel)
+    assert _same(np.array([r[:8] for r in rows]), np.array(w_rows))
+    assert [GEOMETRIES[c] for c in classes] == w_classes
+    assert _same(np.array(sigmas), np.array(w_sigmas))
+    assert all(type(v) is float for v in rows[0] + sigmas)
+
+
+@pytest.mark.parametrize("n", [1, 4, 40])
+def test_track_polar_equals_the_per_track_rows(n: int) -> None:
+    from pytest_mass_baseline.scan_kernels import track_polar
+
+    rng = np.random.default_rng(50 + n)
+    X = np.column_stack((rng.uniform(-9000.0, 9000.0, (n, 2)), rng.normal(size=(n, 2))))
+    A = rng.normal(size=(n, 4, 4)) * rng.uniform(1.0, 300.0, (n, 1, 1))
+    P = A @ A.swapaxes(1, 2)
+    P[0, 0, 0] = P[0, 1, 1]  # a tie of the two variances
+    own = (-12.5, 40.125)
+    # the former rows of VisibilityEstimator.update (and the CDCA obstacles' sigma in BaselineStack._scan)
+    sig = [math.sqrt(max(float(P[k, 0, 0]), float(P[k, 1, 1]))) for k in range(n)]
+    de = [(float(X[k, 0]) - own[0], float(X[k, 1]) - own[1]) for k in range(n)]
+    got = track_polar(X, P, own[0], own[1])
+    assert _same(got[0], np.array(sig))
+    assert _same(got[1], np.array([math.hypot(*d) for d in de]))
+    assert _same(got[2], np.array([math.atan2(*d) for d in de]))
