@@ -36,6 +36,7 @@ from pytest_mass.interfaces import AisReport, RadarDetections, TrackReport
 
 from .fusion import Track, Tracker, gate_screen
 from .kalman import cv_matrices, cv_matrices_many, update_many
+from .scan_kernels import is_matching
 
 KN_MPS = 1852.0 / 3600.0
 _H_FULL = np.eye(4)
@@ -253,7 +254,11 @@ class AisFusion:
             except np.linalg.LinAlgError:
                 return {}
         cost = np.where(d2 <= gate, d2, big)
-        rows, cols = linear_sum_assignment(cost)
+        ok = d2[ia, ir] <= gate
+        if bool(np.isfinite(d2[ia, ir][ok]).all()) and is_matching(ia, ir, ok, *d2.shape):
+            rows, cols = ia[ok], ir[ok]  # no two gated pairs share a target or a track: the assignment keeps them all
+        else:
+            rows, cols = linear_sum_assignment(cost)
         return {targets[i].mmsi: radar[j] for i, j in zip(rows.tolist(), cols.tolist(), strict=True)
                 if cost[i, j] < big}
 

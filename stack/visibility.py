@@ -40,6 +40,8 @@ import numpy as np
 
 from pytest_mass.interfaces import Sighting, wrap_angle
 
+from .scan_kernels import track_polar
+
 NM_M = 1852.0
 
 
@@ -81,18 +83,21 @@ class VisibilityEstimator:
     def ingest(self, sightings: Iterable[Sighting]) -> None:
         self._sightings.extend(sightings)
 
-    def update(self, t_s: float, tracks: Sequence, own_m: tuple[float, float]) -> bool:
-        """Match the sightings since the last call to ``tracks`` (``.track_id``, ``.x``, ``.P``); the estimate."""
+    def update(self, t_s: float, tracks: Sequence, own_m: tuple[float, float],
+               polar: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None) -> bool:
+        """Match the sightings since the last call to ``tracks`` (``.track_id``, ``.x``, ``.P``); the estimate.
+        ``polar``: the tracks' position sigma, range and bearing (``scan_kernels.track_polar``), if known."""
         if not self.lookout:
             self._sightings.clear()
             return self.restricted
         cfg = self.config
-        rows: list[tuple[int, float, float]] = []  # (track id, range, bearing) of the tracks precise enough
-        for trk in tracks:
-            if math.sqrt(max(float(trk.P[0, 0]), float(trk.P[1, 1]))) > cfg.max_track_sigma_m:
-                continue
-            de, dn = float(trk.x[0]) - own_m[0], float(trk.x[1]) - own_m[1]
-            rows.append((trk.track_id, math.hypot(de, dn), math.atan2(de, dn)))
+        if polar is None:
+            polar = track_polar(np.array([trk.x for trk in tracks], float).reshape(-1, 4),
+                                np.array([trk.P for trk in tracks], float).reshape(-1, 4, 4), own_m[0], own_m[1])
+        # (track id, range, bearing) of the tracks precise enough: sqrt(max(P00, P11)) <= max_track_sigma_m
+        sig, rng_m, brg = polar
+        keep = np.flatnonzero(~(sig > cfg.max_track_sigma_m)).tolist()
+        rows = list(zip([tracks[k].track_id for k in keep], rng_m[keep].tolist(), brg[keep].tolist(), strict=True))
         sighted = self._sighted(rows)
         inside: set[int] = set()
         seen_now: list[tuple[int, float]] = []
