@@ -87,3 +87,123 @@ def test_merged_draws_equal_the_separate_draws() -> None:
         assert sep[4].tolist() == [v < 0.05 for v in u[:n]]
         assert sep[5].tolist() == [0.2 + (1.0 - 0.2) * v for v in u[n:]]
         assert a.random() == b.random()
+
+
+# --- the transmissions' kernel against the per-target float loop it replaced (issue 19) ----------------------
+
+from pytest_mass.interfaces import AisReport, wrap_angle  # noqa: E402
+from pytest_mass.sensors.ais import (  # noqa: E402
+    AisParams,
+    AisReception,
+    AisSimulator,
+    AisTransponder,
+    _quantised_deg,
+    _quantised_rot,
+)
+from pytest_mass.world.geo import LocalFrame  # noqa: E402
+
+
+def _former_transmit(self, t: float, due: np.ndarray, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s,
+              own_position_m, courses_rad) -> None:
+    """``AisSimulator._transmit`` before issue 19's session 5, verbatim. The due targets' fixes and transmissions; the heard ones join the pending reports.
+
+    Per target: the GNSS bias ``b = a b + sqrt(1 - a^2) w`` with ``a = exp(-dt / tau)``, the antenna
+    position ``p + f_fwd [sin h, cos h] + f_stbd [cos h, -sin h] + b + noise``, the GNSS velocity
+    ``sog [sin cog, cos cog] + noise`` and the gyro heading with noise. The random draws are one
+    vector per kind for all due targets, in that order, then the slot losses and latencies; the
+    arithmetic is in floats per target, with NumPy's own exp/hypot/arctan2 (whose last bits can
+    differ from ``math``'s), so it matches the former array code bit for bit at a fraction of its
+    per-call cost (issue 19: one or two targets are due per call). The draws come from two generator
+    calls (the same numbers from the same stream).
+    """
+    p, rng, n = self.params, self._rng, due.size
+    self.transmitted[due] += 1
+    # the draws of normal(0, sigma, (n, 2)) x 3, normal(0, sigma, n), random(n), uniform(lo, hi, n) in that
+    # order, in two calls: Generator.normal is 0.0 + sigma * standard_normal and uniform lo + (hi - lo) * random,
+    # element by element from the same stream
+    z = rng.standard_normal(7 * n).tolist()
+    u = rng.random(2 * n).tolist()
+    s_b, s_p, s_v, s_h = p.gnss_bias_sigma_m, p.gnss_noise_sigma_m, p.velocity_sigma_mps, p.heading_sigma_deg
+    w_bias = [(0.0 + s_b * z[2 * j], 0.0 + s_b * z[2 * j + 1]) for j in range(n)]
+    w_pos = [(0.0 + s_p * z[2 * n + 2 * j], 0.0 + s_p * z[2 * n + 2 * j + 1]) for j in range(n)]
+    w_vel = [(0.0 + s_v * z[4 * n + 2 * j], 0.0 + s_v * z[4 * n + 2 * j + 1]) for j in range(n)]
+    w_hdg = [0.0 + s_h * z[6 * n + j] for j in range(n)]
+    lost = [u[j] < p.slot_loss_prob for j in range(n)]
+    lat_lo, lat_range = p.latency_min_s, p.latency_max_s - p.latency_min_s
+    latency = [lat_lo + lat_range * u[n + j] for j in range(n)]
+    own_e, own_n = float(own_position_m[0]), float(own_position_m[1])
+    tau, bias, bias_t = p.gnss_bias_tau_s, self._bias_m, self._bias_t_s
+    utc_second = int(math.floor(t + p.utc_offset_s)) % 60
+    for j, i in enumerate(due.tolist()):
+        # GNSS bias: first-order Gauss-Markov, exact discretisation over the time since the last fix
+        t_last = float(bias_t[i])
+        a = float(np.exp(-(0.0 if t_last != t_last else t - t_last) / tau))
+        s = math.sqrt(1.0 - a * a)
+        be = a * float(bias[i, 0]) + s * w_bias[j][0]
+        bn = a * float(bias[i, 1]) + s * w_bias[j][1]
+        bias[i, 0], bias[i, 1], bias_t[i] = be, bn, t
+        hdg = float(headings_rad[i])
+        sh, ch = math.sin(hdg), math.cos(hdg)
+        off_f, off_s = float(self._offset_m[i, 0]), float(self._offset_m[i, 1])
+        pe, pn = float(positions_m[i][0]), float(positions_m[i][1])
+        east = pe + off_f * sh + off_s * ch + be + w_pos[j][0]
+        north = pn + off_f * ch + off_s * -sh + bn + w_pos[j][1]
+        cog = hdg if courses_rad is None else float(courses_rad[i])
+        spd = float(speeds_mps[i])
+        ve = spd * math.sin(cog) + w_vel[j][0]
+        vn = spd * math.cos(cog) + w_vel[j][1]
+        if lost[j] or float(np.hypot(pe - own_e, pn - own_n)) > self._range_m[i]:
+            continue
+        sog_kn = float(np.hypot(ve, vn)) / KN_MPS
+        # (a float's wrap_angle maps a rounded-up 2 pi to 0 where an array's keeps it: equal once quantised)
+        cog_deg = math.degrees(wrap_angle(float(np.arctan2(ve, vn)), 0.0))
+        hdg_deg = math.degrees(wrap_angle(hdg + math.radians(w_hdg[j]), 0.0))
+        tr = self.transponders[i]
+        class_a = tr.ais_class == "class_a"
+        lon, lat = self._to_lonlat_point(east, north)  # only for the reports we hear
+        self._pending.append(AisReception(AisReport(
+            t_tx_s=t, t_rx_s=t + latency[j], mmsi=int(tr.mmsi), ais_class=tr.ais_class,
+            msg_type=1 if class_a else 18, nav_status=int(tr.nav_status) if class_a else 15,
+            lat_deg=_quantised_deg(lat), lon_deg=_quantised_deg(lon), east_m=east, north_m=north,
+            sog_kn=min(float(round(sog_kn * 10.0)), 1022.0) / 10.0,
+            cog_deg=float(round(cog_deg * 10.0)) % 3600.0 / 10.0,
+            heading_deg=float(round(hdg_deg)) % 360.0 if tr.sends_heading else math.nan,
+            rot_deg_min=_quantised_rot(math.degrees(float(yaw_rates_rad_s[i])) * 60.0) if class_a else math.nan),
+            i, utc_second))
+    self._pending.sort(key=lambda r: r.report.t_rx_s)
+
+
+class _FormerAis(AisSimulator):
+    _transmit = _former_transmit
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_transmission_kernel_is_the_former_float_loop(seed: int) -> None:
+    """Random traffic (class A and B and off, anchored, antenna offsets, turning and accelerating, some beyond VHF
+    range, latencies overlapping): every received report and the generators, biases and counts equal the former
+    loop's, bit for bit."""
+    g = np.random.default_rng(seed)
+    k = int(g.integers(1, 25))
+    tx = [AisTransponder(211_000_000 + j, str(g.choice(["class_a", "class_a", "class_b", "none"])),
+                         int(g.choice([0, 0, 1, 5])), None if g.random() < 0.7 else bool(g.random() < 0.5),
+                         (float(g.normal(0, 20)), float(g.normal(0, 5)))) for j in range(k)]
+    params = AisParams(slot_loss_prob=0.2, latency_max_s=3.0)
+    frame = LocalFrame(29.3, -94.8)
+    new = AisSimulator(tx, frame, np.random.default_rng(seed), params)
+    old = _FormerAis(tx, frame, np.random.default_rng(seed), params)
+    pos0 = g.normal(0.0, 1.0, (k, 2)) * g.choice([100.0, 5000.0, 40000.0], (k, 1))
+    hdg0, yaw = g.uniform(0, 2 * np.pi, k), g.normal(0.0, 0.01, k)
+    spd0 = g.uniform(0.0, 14.0, k)
+    own = g.normal(0.0, 100.0, 2)
+    for n in range(1500):
+        t = n * 0.1
+        hdg = hdg0 + yaw * t
+        spd = spd0 + 0.02 * t * (np.arange(k) % 3 == 0)
+        pos = pos0 + t * np.column_stack([spd * np.sin(hdg), spd * np.cos(hdg)])
+        courses = None if n % 2 else hdg + 0.01
+        a = new.step(t, pos, hdg, spd, yaw, own, courses)
+        b = old.step(t, pos, hdg, spd, yaw, own, courses)
+        assert [repr(x) for x in a] == [repr(x) for x in b]
+    assert new._rng.bit_generator.state == old._rng.bit_generator.state
+    assert np.array_equal(new._bias_m, old._bias_m) and np.array_equal(new._bias_t_s, old._bias_t_s, equal_nan=True)
+    assert np.array_equal(new.transmitted, old.transmitted) and new.transmitted.sum() > 0

@@ -97,3 +97,53 @@ def test_look_period_and_threshold_parameters():
     assert len(s) == 50
     assert np.allclose(np.diff([x.t_s for x in s]), 2.0)
     assert all(0.0 <= x.bearing_rad < 2 * math.pi for x in s)
+
+
+# --- the lookout's kernels against the NumPy formulation they replaced (issue 19) ------------------------------
+
+
+def _former_step(self, t_s, target_positions_m, own_position_m):
+    """``Lookout.step`` before issue 19's session 5, verbatim (three draws, NumPy arithmetic)."""
+    from pytest_mass.interfaces import wrap_angle
+    from pytest_mass.sensors.lookout import Sighting
+
+    t = float(t_s)
+    if t < self._next_look_s:
+        return []
+    p, rng = self.params, self._rng
+    nxt = self._next_look_s + p.look_period_s
+    self._next_look_s = nxt if nxt > t else t + p.look_period_s
+    rel = np.asarray(target_positions_m, dtype=float).reshape(-1, 2) - np.asarray(own_position_m, float)
+    k = rel.shape[0]
+    true_range = np.hypot(rel[:, 0], rel[:, 1])
+    pd = detection_probability(true_range, self.detection_range_m, p.pd_max, p.pd_ramp_frac)
+    seen = rng.random(k) < pd
+    bearing = wrap_angle(np.arctan2(rel[:, 0], rel[:, 1])
+                         + rng.normal(0.0, math.radians(p.bearing_sigma_deg), size=k), start_rad=0.0)
+    est = true_range * np.exp(rng.normal(0.0, p.range_rel_sigma, size=k))
+    est = np.maximum(np.rint(est / p.range_quantum_m), 1.0) * p.range_quantum_m
+    return [Sighting(t_s=t, target_index=int(i), bearing_rad=float(bearing[i]), range_m=float(est[i]),
+                     restricted_visibility=bool(self.restricted_visibility))
+            for i in np.flatnonzero(seen)]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_lookout_kernels_are_the_numpy_formulation(seed):
+    """Looks at random traffic (some targets on the own ship, some at and beyond the visual range, heights of
+    zero, fog to clear air): the sightings and the generator state are those of the former step, bit for bit."""
+    g = np.random.default_rng(seed)
+    k = int(g.integers(0, 40))
+    heights = g.choice([0.0, 2.0, 12.0, 30.0, 60.0], k)
+    vis = float(g.choice([80.0, 900.0, 4000.0, 30000.0]))
+    params = LookoutParams(range_quantum_m=float(g.choice([1.0, 50.0, 500.0])))
+    new = Lookout(vis, heights, np.random.default_rng(seed), params)
+    old = Lookout(vis, heights, np.random.default_rng(seed), params)
+    own = g.normal(0.0, 50.0, 2)
+    tp = own + g.normal(0.0, 1.0, (k, 2)) * g.choice([0.0, 30.0, 1000.0, 20000.0], (k, 1))
+    for n in range(30):
+        t = n * 2.5
+        moved = tp + n * 10.0
+        a, b = new.step(t, moved, own), _former_step(old, t, moved, own)
+        assert [(x.t_s, x.target_index, x.bearing_rad.hex(), x.range_m.hex(), x.restricted_visibility) for x in a] \
+            == [(x.t_s, x.target_index, x.bearing_rad.hex(), x.range_m.hex(), x.restricted_visibility) for x in b]
+        assert new._rng.bit_generator.state == old._rng.bit_generator.state

@@ -33,7 +33,7 @@ from pyais import decode as _pyais_decode
 from pyais import encode_dict as _pyais_encode
 
 from pytest_mass.interfaces import AisReport, wrap_angle
-from pytest_mass.sensors.ais_kernels import schedule
+from pytest_mass.sensors.ais_kernels import decay_args, fixes, schedule
 from pytest_mass.world.geo import LocalFrame
 
 KN_MPS = 1852.0 / 3600.0  # one knot in m/s
@@ -220,6 +220,8 @@ class AisSimulator:
         self._phased = False  # the random phase of the first report is drawn
         self._pending: list[AisReception] = []
         self.transmitted = np.zeros(k, dtype=np.int64)  # reports sent per target (before losses)
+        self._static = tuple((int(t.mmsi), t.ais_class, t.ais_class == "class_a", int(t.nav_status), t.sends_heading)
+                             for t in self.transponders)
 
     def next_due_s(self) -> float:
         """Earliest time at which :meth:`step` can do anything (a schedule check or a pending report);
@@ -285,64 +287,42 @@ class AisSimulator:
         Per target: the GNSS bias ``b = a b + sqrt(1 - a^2) w`` with ``a = exp(-dt / tau)``, the antenna
         position ``p + f_fwd [sin h, cos h] + f_stbd [cos h, -sin h] + b + noise``, the GNSS velocity
         ``sog [sin cog, cos cog] + noise`` and the gyro heading with noise. The random draws are one
-        vector per kind for all due targets, in that order, then the slot losses and latencies; the
-        arithmetic is in floats per target, with NumPy's own exp/hypot/arctan2 (whose last bits can
-        differ from ``math``'s), so it matches the former array code bit for bit at a fraction of its
-        per-call cost (issue 19: one or two targets are due per call). The draws come from two generator
-        calls (the same numbers from the same stream).
+        vector per kind for all due targets, in that order, then the slot losses and latencies, from two
+        generator calls (``Generator.normal`` is ``0 + sigma z`` and ``uniform`` ``lo + (hi - lo) u``, element
+        by element from the same stream). The arithmetic of all due targets is one kernel
+        (:func:`pytest_mass.sensors.ais_kernels.fixes`) between NumPy's exp and arctan2 (whose last bits can
+        differ from libm's); only the heard reports' quantisation and objects are Python (issue 19).
         """
         p, rng, n = self.params, self._rng, due.size
-        self.transmitted[due] += 1
-        # the draws of normal(0, sigma, (n, 2)) x 3, normal(0, sigma, n), random(n), uniform(lo, hi, n) in that
-        # order, in two calls: Generator.normal is 0.0 + sigma * standard_normal and uniform lo + (hi - lo) * random,
-        # element by element from the same stream
-        z = rng.standard_normal(7 * n).tolist()
-        u = rng.random(2 * n).tolist()
-        s_b, s_p, s_v, s_h = p.gnss_bias_sigma_m, p.gnss_noise_sigma_m, p.velocity_sigma_mps, p.heading_sigma_deg
-        w_bias = [(0.0 + s_b * z[2 * j], 0.0 + s_b * z[2 * j + 1]) for j in range(n)]
-        w_pos = [(0.0 + s_p * z[2 * n + 2 * j], 0.0 + s_p * z[2 * n + 2 * j + 1]) for j in range(n)]
-        w_vel = [(0.0 + s_v * z[4 * n + 2 * j], 0.0 + s_v * z[4 * n + 2 * j + 1]) for j in range(n)]
-        w_hdg = [0.0 + s_h * z[6 * n + j] for j in range(n)]
-        lost = [u[j] < p.slot_loss_prob for j in range(n)]
-        lat_lo, lat_range = p.latency_min_s, p.latency_max_s - p.latency_min_s
-        latency = [lat_lo + lat_range * u[n + j] for j in range(n)]
-        own_e, own_n = float(own_position_m[0]), float(own_position_m[1])
-        tau, bias, bias_t = p.gnss_bias_tau_s, self._bias_m, self._bias_t_s
+        z = rng.standard_normal(7 * n)
+        u = rng.random(2 * n)
+        decay = np.exp(decay_args(due, self._bias_t_s, t, p.gnss_bias_tau_s, self.transmitted))
+        hdgs = np.asarray(headings_rad, dtype=float)
+        fx, heard = fixes(due, decay, z, u, self._bias_m, self._bias_t_s, t, hdgs,
+                          hdgs if courses_rad is None else np.asarray(courses_rad, dtype=float),
+                          np.asarray(speeds_mps, dtype=float), np.asarray(positions_m, dtype=float).reshape(-1, 2),
+                          self._offset_m, np.asarray(own_position_m, dtype=float).reshape(2), self._range_m,
+                          p.gnss_bias_sigma_m, p.gnss_noise_sigma_m, p.velocity_sigma_mps, p.heading_sigma_deg,
+                          p.slot_loss_prob, p.latency_min_s, p.latency_max_s - p.latency_min_s)
+        if not heard.size:
+            return
+        cogs = np.arctan2(fx[2], fx[3]).tolist()
+        easts, norths, _, _, sogs, hdgs_noisy, latencies = fx.tolist()
         utc_second = int(math.floor(t + p.utc_offset_s)) % 60
-        for j, i in enumerate(due.tolist()):
-            # GNSS bias: first-order Gauss-Markov, exact discretisation over the time since the last fix
-            t_last = float(bias_t[i])
-            a = float(np.exp(-(0.0 if t_last != t_last else t - t_last) / tau))
-            s = math.sqrt(1.0 - a * a)
-            be = a * float(bias[i, 0]) + s * w_bias[j][0]
-            bn = a * float(bias[i, 1]) + s * w_bias[j][1]
-            bias[i, 0], bias[i, 1], bias_t[i] = be, bn, t
-            hdg = float(headings_rad[i])
-            sh, ch = math.sin(hdg), math.cos(hdg)
-            off_f, off_s = float(self._offset_m[i, 0]), float(self._offset_m[i, 1])
-            pe, pn = float(positions_m[i][0]), float(positions_m[i][1])
-            east = pe + off_f * sh + off_s * ch + be + w_pos[j][0]
-            north = pn + off_f * ch + off_s * -sh + bn + w_pos[j][1]
-            cog = hdg if courses_rad is None else float(courses_rad[i])
-            spd = float(speeds_mps[i])
-            ve = spd * math.sin(cog) + w_vel[j][0]
-            vn = spd * math.cos(cog) + w_vel[j][1]
-            if lost[j] or float(np.hypot(pe - own_e, pn - own_n)) > self._range_m[i]:
-                continue
-            sog_kn = float(np.hypot(ve, vn)) / KN_MPS
+        for i, cog, east, north, sog_kn, hdg, latency in zip(heard.tolist(), cogs, easts, norths, sogs, hdgs_noisy,
+                                                             latencies, strict=True):
             # (a float's wrap_angle maps a rounded-up 2 pi to 0 where an array's keeps it: equal once quantised)
-            cog_deg = math.degrees(wrap_angle(float(np.arctan2(ve, vn)), 0.0))
-            hdg_deg = math.degrees(wrap_angle(hdg + math.radians(w_hdg[j]), 0.0))
-            tr = self.transponders[i]
-            class_a = tr.ais_class == "class_a"
+            cog_deg = math.degrees(wrap_angle(cog, 0.0))
+            hdg_deg = math.degrees(wrap_angle(hdg, 0.0))
+            mmsi, ais_class, class_a, nav_status, sends_heading = self._static[i]
             lon, lat = self._to_lonlat_point(east, north)  # only for the reports we hear
             self._pending.append(AisReception(AisReport(
-                t_tx_s=t, t_rx_s=t + latency[j], mmsi=int(tr.mmsi), ais_class=tr.ais_class,
-                msg_type=1 if class_a else 18, nav_status=int(tr.nav_status) if class_a else 15,
+                t_tx_s=t, t_rx_s=t + latency, mmsi=mmsi, ais_class=ais_class,
+                msg_type=1 if class_a else 18, nav_status=nav_status if class_a else 15,
                 lat_deg=_quantised_deg(lat), lon_deg=_quantised_deg(lon), east_m=east, north_m=north,
                 sog_kn=min(float(round(sog_kn * 10.0)), 1022.0) / 10.0,
                 cog_deg=float(round(cog_deg * 10.0)) % 3600.0 / 10.0,
-                heading_deg=float(round(hdg_deg)) % 360.0 if tr.sends_heading else math.nan,
+                heading_deg=float(round(hdg_deg)) % 360.0 if sends_heading else math.nan,
                 rot_deg_min=_quantised_rot(math.degrees(float(yaw_rates_rad_s[i])) * 60.0) if class_a else math.nan),
                 i, utc_second))
         self._pending.sort(key=lambda r: r.report.t_rx_s)

@@ -1,12 +1,14 @@
-"""The AIS receiver's schedule kernel (numba): every target's reporting interval, the schedule check and the
-due targets of one call of :meth:`pytest_mass.sensors.ais.AisSimulator.step`.
+"""The AIS receiver's kernels (numba): every target's reporting interval, the schedule check and the due targets
+of one call of :meth:`pytest_mass.sensors.ais.AisSimulator.step`; the due targets' fixes (GNSS bias, antenna
+position, velocity, heading, reception) of ``AisSimulator._transmit`` (:func:`decay_args`, :func:`fixes`).
 
 Bit-identical to the NumPy formulation it replaces (``AisSimulator.intervals_s`` and the schedule update
 of ``AisSimulator._schedule``; the intervals are ITU-R M.1371-5 Annex 1 Table 1, see
 :mod:`pytest_mass.sensors.ais`): only IEEE-exact operations (division, multiplication, comparisons,
 ``np.minimum``'s NaN rule), in the order of the NumPy expressions; ``np.degrees`` is NumPy's
 ``x * (180 / pi)``. With a hundred targets the NumPy form cost some twenty array calls per step
-(issue 19); the kernel is one call.
+(issue 19); the kernel is one call. The fixes are the former per-target float loop (tests/test_ais_schedule.py
+keeps it as the oracle): libm's sin, cos, hypot and radians in both; NumPy's exp and arctan2 stay outside.
 """
 
 from __future__ import annotations
@@ -84,3 +86,65 @@ def schedule(t, speeds_mps, yaw_rates_rad_s, class_a, enabled, anchored, turn_th
     if not (check < earliest):  # min(np.min(next_s), t + check_s) with Python's min
         return due[:n_due], earliest
     return due[:n_due], check
+
+
+@njit(cache=True)
+def decay_args(due, bias_t_s, t, tau_s, transmitted):
+    """The exponents -(t - t_last) / tau of the due targets' GNSS-bias decay (0 before their first fix; one
+    ``np.exp`` of them follows), and one more transmission counted for each."""
+    out = np.empty(due.size)
+    for j in range(due.size):
+        i = due[j]
+        transmitted[i] += 1
+        t_last = bias_t_s[i]
+        out[j] = -(0.0 if t_last != t_last else t - t_last) / tau_s
+    return out
+
+
+@njit(cache=True)
+def fixes(due, decay, z, u, bias, bias_t_s, t, headings, courses, speeds, positions, offsets, own, range_m, s_b,
+          s_p, s_v, s_h, slot_loss, lat_lo, lat_range):
+    """The due targets' fixes, as the former per-target loop of ``AisSimulator._transmit`` computed them in
+    floats: the GNSS bias ``b = a b + sqrt(1 - a^2) w`` (in place, with its time), the antenna position with
+    the bias and noise, the GNSS velocity, the gyro heading with noise (before wrapping), whether the report
+    is heard (no slot loss, within VHF range), SOG (kn) and the latency; the noise ``0 + sigma z`` from the
+    7 n normals and the 2 n uniforms in the order they were drawn. Returns, for the heard reports only, the
+    rows (7, h) east, north, v_east, v_north, SOG, heading, latency, and their target indices (h,)."""
+    n = due.size
+    out = np.empty((7, n))
+    ids = np.empty(n, np.int64)
+    h = 0
+    for j in range(n):
+        i = due[j]
+        a = decay[j]
+        s = math.sqrt(1.0 - a * a)
+        be = a * bias[i, 0] + s * (0.0 + s_b * z[2 * j])
+        bn = a * bias[i, 1] + s * (0.0 + s_b * z[2 * j + 1])
+        bias[i, 0] = be
+        bias[i, 1] = bn
+        bias_t_s[i] = t
+        hdg = headings[i]
+        sh = math.sin(hdg)
+        ch = math.cos(hdg)
+        off_f = offsets[i, 0]
+        off_s = offsets[i, 1]
+        pe = positions[i, 0]
+        pn = positions[i, 1]
+        east = pe + off_f * sh + off_s * ch + be + (0.0 + s_p * z[2 * n + 2 * j])
+        north = pn + off_f * ch + off_s * -sh + bn + (0.0 + s_p * z[2 * n + 2 * j + 1])
+        cog = courses[i]
+        spd = speeds[i]
+        ve = spd * math.sin(cog) + (0.0 + s_v * z[4 * n + 2 * j])
+        vn = spd * math.cos(cog) + (0.0 + s_v * z[4 * n + 2 * j + 1])
+        if u[j] < slot_loss or math.hypot(pe - own[0], pn - own[1]) > range_m[i]:
+            continue
+        ids[h] = i
+        out[0, h] = east
+        out[1, h] = north
+        out[2, h] = ve
+        out[3, h] = vn
+        out[4, h] = math.hypot(ve, vn) / _KN_MPS
+        out[5, h] = hdg + math.radians(0.0 + s_h * z[6 * n + j])
+        out[6, h] = lat_lo + lat_range * u[n + j]
+        h += 1
+    return out[:, :h].copy(), ids[:h].copy()

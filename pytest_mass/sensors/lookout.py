@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from pytest_mass.interfaces import wrap_angle
 from pytest_mass.sensors.visibility import (
@@ -121,21 +122,70 @@ class Lookout:
 
     def step(self, t_s: float, target_positions_m: np.ndarray, own_position_m: np.ndarray) -> list[Sighting]:
         """Sightings of this step (empty between looks). ``target_positions_m`` (K, 2) [east, north]."""
+        got = self.look(t_s, target_positions_m, own_position_m)
+        if got is None:
+            return []
+        t, r = float(t_s), bool(self.restricted_visibility)
+        return [Sighting(t_s=t, target_index=i, bearing_rad=b, range_m=e, restricted_visibility=r)
+                for i, b, e in zip(*got, strict=True)]
+
+    def look(self, t_s: float, target_positions_m: np.ndarray, own_position_m: np.ndarray
+             ) -> tuple[list[int], list[float], list[float]] | None:
+        """This step's sightings as lists (target indices, bearings, ranges), None between looks: what
+        :meth:`step` returns, without the objects. The draws: one uniform per target (seen or not), then
+        the bearing errors and the range errors, one normal per target each (``Generator.normal(0, s)`` is
+        ``0 + s z``, so they come from one call); the arithmetic in :func:`_look_prep` and
+        :func:`_look_range` between NumPy's arctan2, exp and the one angle-wrap helper."""
         t = float(t_s)
         if t < self._next_look_s:
-            return []
+            return None
         p, rng = self.params, self._rng
         nxt = self._next_look_s + p.look_period_s
         self._next_look_s = nxt if nxt > t else t + p.look_period_s
-        rel = np.asarray(target_positions_m, dtype=float).reshape(-1, 2) - np.asarray(own_position_m, float)
-        k = rel.shape[0]
-        true_range = np.hypot(rel[:, 0], rel[:, 1])
-        pd = detection_probability(true_range, self.detection_range_m, p.pd_max, p.pd_ramp_frac)
-        seen = rng.random(k) < pd
-        bearing = wrap_angle(np.arctan2(rel[:, 0], rel[:, 1])
-                             + rng.normal(0.0, math.radians(p.bearing_sigma_deg), size=k), start_rad=0.0)
-        est = true_range * np.exp(rng.normal(0.0, p.range_rel_sigma, size=k))
-        est = np.maximum(np.rint(est / p.range_quantum_m), 1.0) * p.range_quantum_m
-        return [Sighting(t_s=t, target_index=int(i), bearing_rad=float(bearing[i]), range_m=float(est[i]),
-                         restricted_visibility=bool(self.restricted_visibility))
-                for i in np.flatnonzero(seen)]
+        tp = np.asarray(target_positions_m, dtype=float).reshape(-1, 2)
+        k = tp.shape[0]
+        u = rng.random(k)
+        z = rng.standard_normal(2 * k)
+        rel, true_range, seen, noise_b, noise_r = _look_prep(tp, np.asarray(own_position_m, float).reshape(2),
+                                                             self.detection_range_m, p.pd_max, p.pd_ramp_frac, u,
+                                                             z, math.radians(p.bearing_sigma_deg), p.range_rel_sigma)
+        bearing = wrap_angle(np.arctan2(rel[:, 0], rel[:, 1]) + noise_b, start_rad=0.0)
+        est = _look_range(true_range, np.exp(noise_r), p.range_quantum_m)
+        idx = np.flatnonzero(seen)
+        return idx.tolist(), bearing[idx].tolist(), est[idx].tolist()
+
+
+@njit(cache=True, error_model="numpy")
+def _look_prep(tp, own, max_range_m, pd_max, ramp_frac, u, z, sigma_b, sigma_r):
+    """The targets relative to the own ship, their range, which are seen (u < Pd,
+    :func:`detection_probability` element by element: the clip and the where with NaN as NumPy has them)
+    and the bearing and range errors 0 + sigma z (the first k normals, then the next k)."""
+    k = tp.shape[0]
+    rel = np.empty((k, 2))
+    r = np.empty(k)
+    seen = np.empty(k, np.bool_)
+    nb = np.empty(k)
+    nr = np.empty(k)
+    for j in range(k):
+        rel[j, 0] = tp[j, 0] - own[0]
+        rel[j, 1] = tp[j, 1] - own[1]
+        r[j] = math.hypot(rel[j, 0], rel[j, 1])
+        rmax = max_range_m[j]
+        frac = (rmax - r[j]) / (ramp_frac * rmax)
+        frac = frac if (frac != frac or frac > 0.0) else 0.0  # np.clip(x, 0, 1): NaN stays NaN
+        frac = frac if (frac != frac or frac < 1.0) else 1.0
+        pd = pd_max * frac if rmax > 0 else 0.0
+        seen[j] = u[j] < pd
+        nb[j] = 0.0 + sigma_b * z[j]
+        nr[j] = 0.0 + sigma_r * z[k + j]
+    return rel, r, seen, nb, nr
+
+
+@njit(cache=True, error_model="numpy")
+def _look_range(true_range, factor, quantum_m):
+    """The range estimate max(rint(R f / q), 1) q (round half to even, as ``np.rint``)."""
+    out = np.empty(true_range.size)
+    for j in range(true_range.size):
+        e = np.rint(true_range[j] * factor[j] / quantum_m)
+        out[j] = (e if (e > 1.0 or e != e) else 1.0) * quantum_m
+    return out

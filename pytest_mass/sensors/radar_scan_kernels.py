@@ -32,6 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
+from pytest_mass.sensors import radar_kernels as _radar_kernels_module
 from pytest_mass.sensors.radar_kernels import (
     HULL_MARGIN_M,
     _maximum,
@@ -39,6 +40,10 @@ from pytest_mass.sensors.radar_kernels import (
     gather,
     window_fit,
 )
+from pytest_mass.world.numba_cache import drop_stale_kernel_cache
+
+# the kernels below compile radar_kernels' functions into themselves (see numba_cache)
+drop_stale_kernel_cache(__file__, _radar_kernels_module.__file__)
 
 
 @njit(cache=True)
