@@ -33,7 +33,7 @@ from scipy.optimize import linear_sum_assignment
 from pytest_mass.interfaces import RadarDetections, TrackReport
 
 from .kalman import KalmanCV, cv_matrices, predict_many, update_many
-from .scan_kernels import gate_pairs, is_matching, merge_pairs, pair_mahalanobis
+from .scan_kernels import amplitude_clip, gate_pairs, is_matching, measurements, merge_pairs, pair_mahalanobis
 
 __all__ = ["KalmanCV", "Track", "Tracker", "TrackerConfig", "cv_matrices", "polar_to_enu"]
 
@@ -287,16 +287,23 @@ class Tracker:
         cfg = self.config
         n_det = len(scan)
         rng_m = np.asarray(scan.range_m, float).reshape(n_det)
-        # z = own + r [sin b, cos b],  R = J diag(sigma_r^2, sigma_b^2 + sigma_psi^2) J' + sigma_gnss^2 I
-        z, R = polar_to_enu(rng_m, np.asarray(scan.bearing_rad, float).reshape(n_det) + own_heading_rad,
-                            np.asarray(scan.sigma_range_m, float).reshape(n_det),
-                            np.hypot(np.asarray(scan.sigma_bearing_rad, float).reshape(n_det), cfg.heading_sigma_rad),
-                            own_e_m, own_n_m, cfg.gnss_sigma_m)
+        # z = own + r [sin b, cos b],  R = J diag(sigma_r^2, sigma_b^2 + sigma_psi^2) J' + sigma_gnss^2 I (polar_to_enu),
+        # the radar velocity, the clutter density and the amplitude LLR's threshold: one kernel after NumPy's sin, cos
+        b = np.asarray(scan.bearing_rad, float).reshape(n_det) + own_heading_rad
         vel = np.asarray(scan.velocity_mps, float).reshape(n_det, 2)
-        sig_v = np.asarray(scan.sigma_velocity_mps, float).reshape(n_det) * cfg.radar_velocity_inflation
-        v_ok = np.isfinite(vel).all(axis=1) & np.isfinite(sig_v) & (sig_v > 0) & cfg.use_radar_velocity
-        beta = self.clutter_density(rng_m)
-        amp = self.amplitude_llr(np.asarray(scan.snr_db, float).reshape(n_det))
+        snr = np.asarray(scan.snr_db, float).reshape(n_det)
+        z, R, sig_v, v_ok, beta, expo, thr = measurements(
+            rng_m, np.sin(b), np.cos(b), np.asarray(scan.sigma_range_m, float).reshape(n_det),
+            np.asarray(scan.sigma_bearing_rad, float).reshape(n_det), cfg.heading_sigma_rad, own_e_m, own_n_m,
+            cfg.gnss_sigma_m**2, vel, np.asarray(scan.sigma_velocity_mps, float).reshape(n_det),
+            cfg.radar_velocity_inflation, cfg.use_radar_velocity, self._bin_edges, self._clutter_count, self._bin_area,
+            cfg.clutter_density_floor_per_m2, snr, math.nan if self._threshold_db is None else self._threshold_db)
+        amp = np.zeros(n_det)  # amplitude_llr
+        if cfg.use_amplitude and n_det:
+            self._threshold_db = None if thr != thr else thr
+            if self._threshold_db is not None:
+                s0 = 10.0 ** (cfg.amplitude_prior_snr_db / 10.0)
+                amp = amplitude_clip(10.0 ** expo, 10.0 ** (thr / 10.0), s0, -math.log1p(s0), cfg.amplitude_llr_cap)
         return _Measurements(rng_m, z, R, vel, sig_v, v_ok, beta, amp, np.zeros(n_det, bool))
 
     def _associate(self, meas: _Measurements) -> tuple[np.ndarray, np.ndarray]:

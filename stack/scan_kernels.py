@@ -294,3 +294,104 @@ def track_polar(X, P, ope, opn):  # pragma: no cover - jit
         rng[k] = py_hypot(de, dn)
         brg[k] = math.atan2(de, dn)
     return sig, rng, brg
+
+
+# ------------------------------------------------------------------------------------------- tracker measurements
+@njit(cache=True)
+def measurements(r, s, c, sigma_r, sigma_b, heading_sigma, own_e, own_n, extra2, vel, sigma_v, inflation, use_v,
+                 edges, count, area, floor, snr, thr_prev):  # pragma: no cover - jit
+    """``Tracker._measurements`` after the sines and cosines of the absolute bearings: ``polar_to_enu`` (z, R),
+    the inflated radar-velocity sigma and its validity, ``clutter_density``, and of ``amplitude_llr`` the new SNR
+    threshold (the lowest finite SNR so far; NaN: none yet) and the exponent min(SNR, 60) / 10 of each detection."""
+    D = r.shape[0]
+    z = np.empty((D, 2))
+    R = np.empty((D, 2, 2))
+    sig_v = np.empty(D)
+    v_ok = np.empty(D, np.bool_)
+    beta = np.empty(D)
+    expo = np.empty(D)
+    nb = area.shape[0]
+    lo = math.nan
+    for k in range(D):
+        x = snr[k]
+        if math.isfinite(x) and not (lo <= x):  # the minimum of the finite SNRs (NaN: none)
+            lo = x
+    thr = thr_prev
+    if lo == lo:
+        thr = lo if (thr_prev != thr_prev or lo < thr_prev) else thr_prev  # Python's min(thr_prev, lo)
+    for k in range(D):
+        rk, sk, ck = r[k], s[k], c[k]
+        sb = math.hypot(sigma_b[k], heading_sigma)
+        z[k, 0] = own_e + rk * sk
+        z[k, 1] = own_n + rk * ck
+        vr = sigma_r[k] * sigma_r[k]
+        rb = rk * sb
+        vb = rb * rb
+        R[k, 0, 0] = sk * sk * vr + ck * ck * vb + extra2
+        R[k, 1, 1] = ck * ck * vr + sk * sk * vb + extra2
+        R[k, 0, 1] = R[k, 1, 0] = sk * ck * (vr - vb)
+        sv = sigma_v[k] * inflation
+        sig_v[k] = sv
+        v_ok[k] = math.isfinite(vel[k, 0]) and math.isfinite(vel[k, 1]) and math.isfinite(sv) and sv > 0 and use_v
+        # ring k: np.searchsorted(edges, r, "right") - 1, clipped (NaN sorts last)
+        j = edges.shape[0]
+        if rk == rk:
+            j = 0
+            while j < edges.shape[0] and edges[j] <= rk:
+                j += 1
+        j = min(max(j - 1, 0), nb - 1)
+        v = count[j] / area[j]
+        beta[k] = v if (v > floor or v != v) else floor  # np.maximum(v, floor)
+        x = snr[k] if math.isfinite(snr[k]) else thr
+        expo[k] = (x if x < 60.0 else 60.0) / 10.0  # np.minimum(x, 60) / 10
+    return z, R, sig_v, v_ok, beta, expo, thr
+
+
+@njit(cache=True)
+def amplitude_clip(X, T, s0, a, cap):  # pragma: no cover - jit
+    """``np.clip(a + (X - T) * s0 / (1 + s0), -cap, cap)`` of ``Tracker.amplitude_llr``."""
+    out = np.empty(X.shape[0])
+    d = 1.0 + s0
+    for k in range(X.shape[0]):
+        v = a + (X[k] - T) * s0 / d
+        out[k] = v if v != v else (-cap if v < -cap else (cap if v > cap else v))
+    return out
+
+
+# ------------------------------------------------------------------------------------------- AIS fusion
+@njit(cache=True)
+def dead_reckon(rows, t_s):  # pragma: no cover - jit
+    """``ais_fusion.states_many``'s states: rows (A, 5) of (east, north, t_tx, ve, vn) -> x (A, 4) = [p + v dt, v]
+    with dt = np.maximum(t - t_tx, 0) (NaN propagates), and dt."""
+    A = rows.shape[0]
+    x = np.empty((A, 4))
+    dt = np.empty(A)
+    for k in range(A):
+        d = t_s - rows[k, 2]
+        d = d if (d >= 0.0 or d != d) else 0.0  # np.maximum(d, 0.0)
+        dt[k] = d
+        x[k, 0] = rows[k, 0] + rows[k, 3] * d
+        x[k, 1] = rows[k, 1] + rows[k, 4] * d
+        x[k, 2] = rows[k, 3]
+        x[k, 3] = rows[k, 4]
+    return x, dt
+
+
+@njit(cache=True)
+def cv_stack(dt, coef, q):  # pragma: no cover - jit
+    """``kalman.cv_matrices_many``: F (N, 4, 4) and Q = q M (N, 4, 4) from the intervals and their Python-power
+    coefficients ``coef`` (N, 3) = (dt^4 / 4, dt^3 / 2, dt^2)."""
+    n = dt.shape[0]
+    F = np.zeros((n, 4, 4))
+    Q = np.empty((n, 4, 4))
+    for k in range(n):
+        F[k, 0, 0] = F[k, 1, 1] = F[k, 2, 2] = F[k, 3, 3] = 1.0
+        F[k, 0, 2] = F[k, 1, 3] = dt[k]
+        a, b, c = coef[k, 0], coef[k, 1], coef[k, 2]
+        for i in range(4):
+            for j in range(4):
+                Q[k, i, j] = q * 0.0
+        Q[k, 0, 0] = Q[k, 1, 1] = q * a
+        Q[k, 0, 2] = Q[k, 1, 3] = Q[k, 2, 0] = Q[k, 3, 1] = q * b
+        Q[k, 2, 2] = Q[k, 3, 3] = q * c
+    return F, Q

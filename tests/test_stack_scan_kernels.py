@@ -218,3 +218,83 @@ def test_track_polar_equals_the_per_track_rows(n: int) -> None:
     assert _same(got[0], np.array(sig))
     assert _same(got[1], np.array([math.hypot(*d) for d in de]))
     assert _same(got[2], np.array([math.atan2(*d) for d in de]))
+
+
+def _measurements_former(trk, scan, own_e, own_n, heading):
+    """Tracker._measurements before the kernel (its helpers polar_to_enu, clutter_density, amplitude_llr)."""
+    from pytest_mass_baseline.fusion import polar_to_enu
+
+    cfg = trk.config
+    n = len(scan)
+    r = np.asarray(scan.range_m, float).reshape(n)
+    z, R = polar_to_enu(r, np.asarray(scan.bearing_rad, float).reshape(n) + heading,
+                        np.asarray(scan.sigma_range_m, float).reshape(n),
+                        np.hypot(np.asarray(scan.sigma_bearing_rad, float).reshape(n), cfg.heading_sigma_rad),
+                        own_e, own_n, cfg.gnss_sigma_m)
+    vel = np.asarray(scan.velocity_mps, float).reshape(n, 2)
+    sig_v = np.asarray(scan.sigma_velocity_mps, float).reshape(n) * cfg.radar_velocity_inflation
+    v_ok = np.isfinite(vel).all(axis=1) & np.isfinite(sig_v) & (sig_v > 0) & cfg.use_radar_velocity
+    return z, R, sig_v, v_ok, trk.clutter_density(r), trk.amplitude_llr(np.asarray(scan.snr_db, float).reshape(n))
+
+
+@pytest.mark.parametrize("n_det", [0, 1, 12, 150])
+def test_measurements_kernel_equals_the_former_form(n_det: int) -> None:
+    from pytest_mass_baseline.fusion import Tracker
+
+    from pytest_mass.interfaces import RadarDetections
+
+    rng = np.random.default_rng(300 + n_det)
+    old, new = Tracker(), Tracker()
+    for k in range(4):  # successive scans: the SNR threshold and the clutter map carry over
+        r = rng.uniform(0.0, 60000.0, n_det)
+        vel = rng.normal(size=(n_det, 2)) * 4.0
+        snr = rng.uniform(8.0, 70.0, n_det)
+        if n_det > 3:
+            r[:3] = (500.0, 50000.0, 0.0)  # on a ring edge, on the last edge, at the antenna
+            vel[1] = np.nan
+            snr[2] = np.nan if k < 2 else -np.inf
+        if n_det and k == 0:
+            snr[:] = np.nan  # no threshold yet
+        scan = RadarDetections(float(k), r, rng.uniform(-math.pi, math.pi, n_det), rng.uniform(5.0, 30.0, n_det),
+                               vel, rng.uniform(0.0, 2.0, n_det), rng.uniform(0.001, 0.02, n_det),
+                               rng.uniform(0.1, 1.0, n_det), snr)
+        own = (rng.normal() * 100.0, rng.normal() * 100.0, rng.uniform(0.0, 6.28))
+        want = _measurements_former(old, scan, *own)
+        got = new._measurements(scan, *own)
+        for g, w in zip((got.z, got.R, got.sig_v, got.v_ok, got.beta, got.amp), want, strict=True):
+            assert _same(g, w)
+        assert old._threshold_db == new._threshold_db or (old._threshold_db is None and new._threshold_db is None)
+        used = rng.random(n_det) < 0.3
+        old._update_clutter_map(r, used)
+        new._update_clutter_map(r, used)
+
+
+def test_cv_stack_and_dead_reckoning_equal_the_former_arrays() -> None:
+    from pytest_mass_baseline.kalman import cv_matrices_many
+    from pytest_mass_baseline.scan_kernels import dead_reckon
+
+    rng = np.random.default_rng(77)
+    dt_s = [2.5, 0.1, 37.25, 1e-3, 119.9]
+    # the former cv_matrices_many (array assignments)
+    n = len(dt_s)
+    F = np.zeros((n, 4, 4))
+    F[:, 0, 0] = F[:, 1, 1] = F[:, 2, 2] = F[:, 3, 3] = 1.0
+    F[:, 0, 2] = F[:, 1, 3] = dt_s
+    coef = np.array([(d**4 / 4.0, d**3 / 2.0, d**2) for d in dt_s], float).reshape(n, 3)
+    M = np.zeros((n, 4, 4))
+    M[:, 0, 0] = M[:, 1, 1] = coef[:, 0]
+    M[:, 0, 2] = M[:, 1, 3] = M[:, 2, 0] = M[:, 3, 1] = coef[:, 1]
+    M[:, 2, 2] = M[:, 3, 3] = coef[:, 2]
+    got = cv_matrices_many(dt_s, 0.05)
+    assert _same(got[0], F) and _same(got[1], 0.05**2 * M)
+    # the former dead reckoning of states_many
+    rows = np.column_stack((rng.uniform(-9e3, 9e3, (6, 2)), [10.0, 12.5, 14.0, np.nan, 3.0, 12.5],
+                            rng.normal(size=(6, 2)) * 5.0))
+    t = 12.5
+    dt = np.maximum(t - rows[:, 2], 0.0)
+    x = np.empty((6, 4))
+    x[:, 0] = rows[:, 0] + rows[:, 3] * dt
+    x[:, 1] = rows[:, 1] + rows[:, 4] * dt
+    x[:, 2:] = rows[:, 3:]
+    gx, gdt = dead_reckon(rows, t)
+    assert _same(gx, x) and _same(gdt, dt)
