@@ -1,8 +1,11 @@
 """The closed loop of one run, and nothing else.
 
 Per step: truth -> sensors (own-ship navigation every step, radar at its scan rate) ->
-``stack.step(observation)`` -> command -> ``ship.step``. Truth reaches only the sensors and the
-:class:`~pytest_mass.trace.Trace` (for the judge and the recorder); the stack sees observations.
+``stack.step(observation)`` -> command -> the ship's step, which returns the next step's truth in the
+same kernel call (``S175.kernel_calls``) and records the trace's own-ship columns in the ship's buffer
+(copied into the trace at the end; the GNSS column comes from the fixes, :meth:`SensorSuite.record`).
+Truth reaches only the sensors and the :class:`~pytest_mass.trace.Trace` (for the judge and the
+recorder); the stack sees observations.
 Target ships follow scripted motion, precomputed for the whole run in one vectorised call. The run
 ends at ``duration_s`` or as soon as the own ship is within ``goal_radius_m`` of its goal.
 
@@ -34,13 +37,14 @@ import signal
 import threading
 import time
 from dataclasses import replace
-from math import isfinite
+from math import hypot, isfinite
 from typing import Any
 
 import numpy as np
 
 from pytest_mass.interfaces import (
     Command,
+    Observation,
     OccupancyGrid,
     ScenarioContext,
     ShipParticulars,
@@ -55,6 +59,16 @@ from pytest_mass.trace import Trace
 from pytest_mass.world.chart import load_port
 from pytest_mass.world.environment import Environment
 from pytest_mass.world.s175 import S175, S175_PARTICULARS
+from pytest_mass.world.s175_kernels import (
+    REC_EAST,
+    REC_HEADING,
+    REC_NORTH,
+    REC_R,
+    REC_ROLL,
+    REC_RPM,
+    REC_RUDDER,
+    REC_U,
+)
 from pytest_mass.world.targets import ScriptedTarget
 from pytest_mass.world.weather import Weather
 
@@ -173,9 +187,10 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
 
     chart = load_port(scenario.port).local(*(scenario.origin or (0.0, 0.0)))
     occupancy = chart.occupancy(draft, own.min_ukc_m)
+    # the ship records its own-ship columns of the trace in its kernel buffer (copied in by _finish)
     ship = S175(name="own_ship", position_m=own.position_m, heading_rad=math.radians(own.heading_deg),
                 speed_mps=own.speed_mps, draft_m=draft, dt_s=dt,
-                environment=Environment(weather, np.random.default_rng(env_ss)))
+                environment=Environment(weather, np.random.default_rng(env_ss)), record_steps=n_max)
     tr = _trace_with_targets(scenario, n_max, draft)
     # radar, own-ship sensors, AIS and lookout (their generators spawned after the existing ones), faults
     suite = SensorSuite(scenario, weather, radar_profile, tr, chart.line_of_sight, (radar_ss, sens_ss, *root_ss.spawn(2)))
@@ -183,10 +198,9 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
                       ais_receiver=suite.ais is not None, lookout=suite.lookout is not None)
 
     # local aliases of the per-step buffers (filled in place; the hot loop avoids attribute lookups)
-    own_pos, gnss_pos, stack_pos = tr.own_position_m, tr.gnss_position_m, tr.stack_position_m
-    hdg, sog, u, r, roll = tr.own_heading_rad, tr.own_sog_mps, tr.own_u_mps, tr.own_yaw_rate_rps, tr.own_roll_rad
-    rud, rpm, rud_cmd, rpm_cmd = tr.rudder_rad, tr.shaft_rpm, tr.rudder_cmd_rad, tr.shaft_cmd_rpm
-    depth, des_hdg, des_spd, ca = tr.depth_m, tr.desired_heading_rad, tr.desired_speed_mps, tr.ca_active
+    stack_pos, sog, depth = tr.stack_position_m, tr.own_sog_mps, tr.depth_m
+    rud_cmd, rpm_cmd, des_hdg, des_spd, ca = tr.rudder_cmd_rad, tr.shaft_cmd_rpm, tr.desired_heading_rad, \
+        tr.desired_speed_mps, tr.ca_active
     scans: list[RadarScan] = suite.scans
     restricted = tr.stack_restricted_visibility
     trk_rows: list[tuple] = []
@@ -198,26 +212,21 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
     i = -1
     t = 0.0
     where = "reset"
-    nav, observe, depth_at, ship_step = ship.nav_state, suite.observe, chart.depth_at, ship.step
+    obs: Observation | None = None
+    # one kernel call per step advances the ship and reads (and records) its new state
+    nav_now, advance = ship.kernel_calls()
+    observe, depth_at = suite.observe, chart.depth_at
     goal_e, goal_n = goal[0], goal[1]
     dog = _Watchdog(timeout_s)
     try:
+        nav = nav_now()
         stack.reset(context)
         for i in range(n_max):
             t = i * dt
-            e, nn, h, s, cog, u_i, r_i, roll_i, rud_i, rpm_i = nav()
-            own_pos[i, 0] = e
-            own_pos[i, 1] = nn
-            hdg[i] = h
-            sog[i] = s
-            u[i] = u_i
-            r[i] = r_i
-            roll[i] = roll_i
-            rud[i] = rud_i
-            rpm[i] = rpm_i
+            _, e, nn, h, vn, ve, cog, u_i, r_i, roll_i, rud_i, rpm_i = nav
+            sog[i] = s = hypot(vn, ve)
             depth[i] = d = depth_at(e, nn)
             obs = observe(i, t, e, nn, h, s, cog, r_i, u_i, rud_i, rpm_i, roll_i)
-            gnss_pos[i] = obs.own.position_m
             where = "step"
             cmd = stack.step(obs)
             where = "telemetry"
@@ -245,22 +254,36 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
                                      trk.tcpa_s, trk.dcpa_m, trk.encounter))
             if tel.global_path_m is not last_global:
                 last_global = tel.global_path_m
-                tr.global_paths.append((t, np.array(last_global, float).reshape(-1, 2)))
+                tr.global_paths.append((t, _waypoints(last_global)))
             if tel.reroute_m is not last_reroute:
                 last_reroute = tel.reroute_m
-                tr.reroutes.append((t, np.array(last_reroute, float).reshape(-1, 2)))
+                tr.reroutes.append((t, _waypoints(last_reroute)))
             if (e - goal_e) ** 2 + (nn - goal_n) ** 2 <= goal_r2:
                 n = i + 1
                 break
-            ship_step(rud_c, rpm_c, t, d)
+            nav = advance(rud_c, rpm_c, t, d)
+            if nav[0]:
+                ship.raise_step_error(rud_c, rpm_c, t, d)
     except Exception as exc:  # a crash (in the stack under test or the world) keeps what ran
         dog.cancel()
         if isinstance(exc, RunTimeout):
             exc = RunTimeout(exc.limit_s, stack, where, t)
-        raise RunCrashed(suite.record(_finish(tr, i + 1, draft, scans, trk_rows)), t) from exc
+        observed = i + 1 if obs is not None and obs.t_s == t else i  # the steps whose observation was made
+        raise RunCrashed(suite.record(_finish(tr, i + 1, draft, scans, trk_rows, ship.record), observed), t) from exc
     finally:
         dog.cancel()
-    return suite.record(_finish(tr, n, draft, scans, trk_rows))
+    return suite.record(_finish(tr, n, draft, scans, trk_rows, ship.record))
+
+
+_NO_WAYPOINTS = np.zeros((0, 2))
+"""The recorded form of every empty plan (shared: an empty array has nothing to change)."""
+
+
+def _waypoints(path: Any) -> np.ndarray:
+    """A plan as the trace records it: a (P, 2) float copy (an empty one without a copy)."""
+    if type(path) is np.ndarray and not path.size:
+        return _NO_WAYPOINTS
+    return np.array(path, float).reshape(-1, 2)
 
 
 _REAL = (float, int, np.floating, np.integer)
@@ -307,8 +330,16 @@ def _context(scenario: Scenario, draft: float, occupancy: OccupancyGrid, radar_p
         radar_max_range_m=radar_profile.max_range_m, seed=seed)
 
 
-def _finish(tr: Trace, n: int, draft: float, scans: list[RadarScan], trk_rows: list[tuple]) -> Trace:
-    """Cut the trace to the ``n`` steps that ran and add the detections and track samples."""
+def _finish(tr: Trace, n: int, draft: float, scans: list[RadarScan], trk_rows: list[tuple], own: np.ndarray
+            ) -> Trace:
+    """Cut the trace to the ``n`` steps that ran, fill in the own ship's recorded columns (``own``: the
+    S175's record, at least ``n`` rows) and add the detections and track samples."""
+    rec = own[:n]
+    tr.own_position_m[:n, 0] = rec[:, REC_EAST]
+    tr.own_position_m[:n, 1] = rec[:, REC_NORTH]
+    for col, name in ((REC_HEADING, "own_heading_rad"), (REC_U, "own_u_mps"), (REC_R, "own_yaw_rate_rps"),
+                      (REC_ROLL, "own_roll_rad"), (REC_RUDDER, "rudder_rad"), (REC_RPM, "shaft_rpm")):
+        getattr(tr, name)[:n] = rec[:, col]
     tr.ukc_m[:] = tr.depth_m - draft
     tr = tr.cut(n)
     _add_detections(tr, scans)

@@ -145,7 +145,8 @@ class SensorSuite:
 
     def observe(self, i: int, t: float, east_m: float, north_m: float, h: float, s: float, cog: float, r: float,
                 u: float, rud: float, rpm: float, roll: float) -> Observation:
-        """The observation of step ``i`` at time ``t`` from the true own-ship state (floats)."""
+        """The observation of step ``i`` at time ``t`` from the true own-ship state (floats). Called once
+        per step from step 0 on: the GNSS column of the trace is filled in by :meth:`record`."""
         reading = self.own.read(t, (east_m, north_m), h, s, cog, r, u, rud, rpm)
         faults = self.faults
         if faults.any:
@@ -167,6 +168,8 @@ class SensorSuite:
         sightings: tuple[Sighting, ...] = ()
         if t >= self._look_due:
             sightings = self._look(i, t, np.array((east_m, north_m)) if pos is None else pos)
+        if faults.any:  # the position after the faults (without faults, the GNSS fixes are the column)
+            self._tr.gnss_position_m[i] = reading.position_m
         return Observation(t, reading, detections, ais, sightings)
 
     def _ais(self, i: int, t: float, pos: np.ndarray) -> tuple[AisReport, ...]:
@@ -182,16 +185,25 @@ class SensorSuite:
     def _look(self, i: int, t: float, pos: np.ndarray) -> tuple[Sighting, ...]:
         lk = self.lookout
         assert lk is not None
-        got = lk.step(t, self._pos[:, i], pos)
+        got = lk.look(t, self._pos[:, i], pos)  # lists (target, bearing, range): no objects of the lookout's own
         self._look_due = lk.next_look_s
-        e, n = float(pos[0]), float(pos[1])
-        self.sight_rows.extend((x.t_s, x.target_index, x.bearing_rad, x.range_m,
-                                e + x.range_m * math.sin(x.bearing_rad), n + x.range_m * math.cos(x.bearing_rad))
-                               for x in got)
-        return tuple(Sighting(x.t_s, x.bearing_rad, x.range_m) for x in got)
+        if got is None:
+            return ()
+        e, n, t = float(pos[0]), float(pos[1]), float(t)
+        rows = [(t, k, b, r, e + r * math.sin(b), n + r * math.cos(b)) for k, b, r in zip(*got, strict=True)]
+        self.sight_rows.extend(rows)
+        return tuple(Sighting(t, row[2], row[3]) for row in rows)
 
-    def record(self, tr: Trace) -> Trace:
-        """Add the AIS reports, sightings, fault windows and the lookout's ranges to ``tr`` (returned)."""
+    def record(self, tr: Trace, gnss_rows: int | None = None) -> Trace:
+        """Add the GNSS positions delivered in the first ``gnss_rows`` steps (default: all), the AIS reports,
+        sightings, fault windows and the lookout's ranges to ``tr`` (returned)."""
+        rows = tr.n_steps if gnss_rows is None else min(gnss_rows, tr.n_steps)
+        gnss = tr.gnss_position_m
+        if not self.faults.any and self.own.fixes:  # each step holds the latest fix (read index = step)
+            at = np.array([f[0] for f in self.own.fixes], np.int64)
+            fix = np.array([f[1:] for f in self.own.fixes], float).reshape(-1, 2)
+            gnss[:rows] = fix[np.maximum(np.searchsorted(at, np.arange(rows), side="right") - 1, 0)]
+        gnss[rows:] = 0.0
         n_end = float(tr.t_s[-1]) if tr.n_steps else 0.0
         labels = [x.target_index for x in self.ais_rows if x.report.t_rx_s <= n_end + 1e-9]
         rows = [x.report for x in self.ais_rows if x.report.t_rx_s <= n_end + 1e-9]

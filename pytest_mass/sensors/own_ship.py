@@ -61,49 +61,67 @@ class OwnSensorConfig:
 
 
 class OwnShipSensors:
-    """Noisy own-ship readings from the true state (see module docstring)."""
+    """Noisy own-ship readings from the true state (see module docstring).
+
+    The noise is drawn in blocks of ``_BLOCK`` rows of nine standard normals (GNSS east and north, SOG,
+    COG, gyro, rate gyro, log, rudder, shaft), each column but COG's already multiplied by its sigma
+    (COG's sigma depends on the speed); ``fixes`` lists every GNSS fix as ``(read index, east_m,
+    north_m)`` (the read index counts the calls of :meth:`read` from 0).
+    """
 
     _BLOCK = 4096
 
     def __init__(self, config: OwnSensorConfig, rng: np.random.Generator) -> None:
         self.config = config
         self.rng = rng
-        self._noise: list[list[float]] = []  # a block of standard-normal rows, as floats (cheap to index)
-        self._k = 0
-        self._next_fix_s = -math.inf
-        self._fix_pos = np.zeros(2)
-        self._fix_sog = 0.0
-        self._fix_cog = 0.0
         c = config
         self._gyro = math.radians(c.gyro_sigma_deg)
         self._rate = math.radians(c.gyro_rate_sigma_dps)
         self._cog = math.radians(c.cog_sigma_deg)
         self._rudder = math.radians(c.rudder_sigma_deg)
-        self._log_rpm_sigma = (c.log_sigma_mps, c.shaft_rpm_sigma)
+        self._scale = np.array([c.gnss_sigma_m, c.gnss_sigma_m, c.sog_sigma_mps, 1.0, self._gyro, self._rate,
+                                c.log_sigma_mps, self._rudder, c.shaft_rpm_sigma])
+        self._noise: list[list[float]] = []  # a block of scaled normal rows, as floats (cheap to index)
+        self._k = 0
+        self._reads0 = 0  # reads before the current block
+        self._next_fix_s = -math.inf
+        self._fix_due_s = -math.inf  # _next_fix_s less the 1e-9 s tolerance
+        self._fix_pos = np.zeros(2)
+        self._fix_sog = 0.0
+        self._fix_cog = 0.0
+        self.fixes: list[tuple[int, float, float]] = []
 
-    def _draw(self) -> list[float]:
-        if self._k >= len(self._noise):
-            self._noise = self.rng.standard_normal((self._BLOCK, 9)).tolist()
-            self._k = 0
-        row = self._noise[self._k]
-        self._k += 1
-        return row
+    def _refill(self) -> None:
+        # sigma * z, as the per-read products were (a product of two floats is the same either way round)
+        self._reads0 += len(self._noise)
+        self._noise = (self.rng.standard_normal((self._BLOCK, 9)) * self._scale).tolist()
+        self._k = 0
 
     def read(self, t_s: float, position_m, heading_rad: float, sog_mps: float, cog_rad: float,
              yaw_rate_rps: float, speed_mps: float, rudder_rad: float, shaft_rpm: float) -> OwnShipReading:
         """One reading at ``t_s`` (``position_m``: [east, north]). GNSS values are refreshed every ``gnss_period_s``."""
-        z = self._draw()
-        if t_s >= self._next_fix_s - 1e-9:
-            c = self.config
-            self._next_fix_s = (t_s if self._next_fix_s == -math.inf else self._next_fix_s) + c.gnss_period_s
-            if self._next_fix_s <= t_s:  # a long gap between calls
-                self._next_fix_s = t_s + c.gnss_period_s
-            self._fix_pos = np.array([position_m[0] + c.gnss_sigma_m * z[0], position_m[1] + c.gnss_sigma_m * z[1]])
-            self._fix_sog = float(abs(sog_mps + c.sog_sigma_mps * z[2]))
-            s_cog = math.hypot(self._cog, c.sog_sigma_mps / max(abs(sog_mps), 1e-3))
-            self._fix_cog = float(wrap_angle(cog_rad + min(s_cog, math.pi) * z[3], 0.0))
-        log_sigma, rpm_sigma = self._log_rpm_sigma
+        k = self._k
+        if k >= len(self._noise):
+            self._refill()
+            k = 0
+        z = self._noise[k]
+        self._k = k + 1
+        if t_s >= self._fix_due_s:
+            self._fix(t_s, position_m, sog_mps, cog_rad, z)
+        _, _, _, _, z_gyro, z_rate, z_log, z_rudder, z_rpm = z
         return OwnShipReading(float(t_s), self._fix_pos.copy(), self._fix_sog, self._fix_cog,
-                              float(wrap_angle(heading_rad + self._gyro * z[4], 0.0)),
-                              float(yaw_rate_rps + self._rate * z[5]), float(speed_mps + log_sigma * z[6]),
-                              float(rudder_rad + self._rudder * z[7]), float(shaft_rpm + rpm_sigma * z[8]))
+                              float(wrap_angle(heading_rad + z_gyro, 0.0)), float(yaw_rate_rps + z_rate),
+                              float(speed_mps + z_log), float(rudder_rad + z_rudder), float(shaft_rpm + z_rpm))
+
+    def _fix(self, t_s: float, position_m, sog_mps: float, cog_rad: float, z: list[float]) -> None:
+        """A new GNSS fix (position, SOG, COG) from the true values and this read's noise row ``z``."""
+        c = self.config
+        self._next_fix_s = (t_s if self._next_fix_s == -math.inf else self._next_fix_s) + c.gnss_period_s
+        if self._next_fix_s <= t_s:  # a long gap between calls
+            self._next_fix_s = t_s + c.gnss_period_s
+        self._fix_due_s = self._next_fix_s - 1e-9
+        self._fix_pos = np.array([position_m[0] + z[0], position_m[1] + z[1]])
+        self._fix_sog = float(abs(sog_mps + z[2]))
+        s_cog = math.hypot(self._cog, c.sog_sigma_mps / max(abs(sog_mps), 1e-3))
+        self._fix_cog = float(wrap_angle(cog_rad + min(s_cog, math.pi) * z[3], 0.0))
+        self.fixes.append((self._reads0 + self._k - 1, *self._fix_pos.tolist()))

@@ -33,7 +33,9 @@ Deviations from the source (documented, all inactive in the source's own operati
 Integration: classic RK4, fixed step ``dt_s``; the environment loads are evaluated at the start,
 middle and end of the step (wind frozen over the step). The derivative and RK4 step are one numba
 kernel (``cache=True``, no fastmath; :mod:`pytest_mass.world.s175_kernels`, with the source's
-constants and coefficients) working in place on one preallocated float64 buffer per ship.
+constants and coefficients) working in place on one preallocated float64 buffer per ship. The closed
+loop calls one kernel per step that steps and returns the new nav state (:meth:`S175.advance`,
+:meth:`S175.kernel_calls`), and the buffer can hold a record of the nav reads (``record_steps``).
 
 Frames: the source's x is north and y east (NED), psi is the compass heading. The public API uses
 ``position_m = [east, north]``.
@@ -42,7 +44,8 @@ Frames: the source's x is north and y east (NED), psi is the compass heading. Th
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -72,9 +75,11 @@ from pytest_mass.world.s175_kernels import (
     B_DT,
     B_ES,
     B_HULL,
+    B_KREC,
     B_LOADS,
     B_M,
     B_NG,
+    B_NREC,
     B_NW,
     B_PRM,
     B_WORK,
@@ -96,11 +101,14 @@ from pytest_mass.world.s175_kernels import (
     NABLA_M3,
     P_DELTA_MAX,
     P_N_MAX_RPM,
+    REC_COLS,
     RPS_PER_MPS,
     RUDDER_MAX_DEG,
     RUDDER_RATE_MAX_DEGPS,
     SHAFT_MAX_RPM,
     U_FLOOR_MPS,
+    advance_buffer,
+    nav_buffer,
     run_kernel,
     step_buffer,
 )
@@ -161,7 +169,9 @@ class S175:
     the loading draft used for under-keel clearance and the wave-load box (the hydrodynamic
     coefficients are the source's, at its 8.5 m mean draft). The rudder and shaft limits default
     to the source's and can be changed with ``max_rudder_rad``, ``max_rudder_rate_rps`` and
-    ``max_shaft_rpm``; ``particulars`` reflects them.
+    ``max_shaft_rpm``; ``particulars`` reflects them. With ``record_steps`` > 0 the ship keeps a
+    record of its first ``record_steps`` nav reads (:meth:`nav_state`, :meth:`advance`, the calls of
+    :meth:`kernel_calls`) in its kernel buffer, the trace's own-ship columns (:attr:`record`).
     """
 
     def __init__(
@@ -178,6 +188,7 @@ class S175:
         max_rudder_rate_rps: float = math.radians(RUDDER_RATE_MAX_DEGPS),
         max_shaft_rpm: float = SHAFT_MAX_RPM,
         u_floor_mps: float = U_FLOOR_MPS,
+        record_steps: int = 0,
     ) -> None:
         pos = np.asarray(position_m, dtype=np.float64).reshape(-1)
         vals = [heading_rad, speed_mps, dt_s, max_rudder_rad, max_rudder_rate_rps, max_shaft_rpm, u_floor_mps]
@@ -204,18 +215,22 @@ class S175:
         else:
             es, wv, gu = environment.kernel_arrays()
         nw, ng = wv.shape[1], gu.shape[1]
-        buf = np.zeros(B_WV + WV_ROWS * nw + 3 * ng)
+        n_rec = max(int(record_steps), 0)
+        og = B_WV + WV_ROWS * nw
+        o_rec = og + 3 * ng
+        buf = np.zeros(o_rec + n_rec * REC_COLS)
         buf[B_PRM:B_PRM + 4] = prm
         buf[B_DT] = self.dt_s
         buf[B_NW] = nw
         buf[B_NG] = ng
+        buf[B_NREC] = n_rec
         buf[B_ES:B_ES + ES_SIZE] = es
         buf[B_HULL:B_HULL + HULL_SIZE] = s175_hull_array(self._draft_m)
-        buf[B_WV:B_WV + WV_ROWS * nw] = wv.ravel()
-        buf[B_WV + WV_ROWS * nw:] = gu.ravel()
+        buf[B_WV:og] = wv.ravel()
+        buf[og:o_rec] = gu.ravel()
         self._buf = buf
         # views into the buffer (shared memory with the kernel)
-        og = B_WV + WV_ROWS * nw
+        self._rec = buf[o_rec:].reshape(n_rec, REC_COLS)
         self._x = buf[B_X:B_X + 10]
         self._work = buf[B_WORK:B_WORK + 60].reshape(6, 10)
         self._loads = buf[B_LOADS:B_LOADS + 12].reshape(3, 4)
@@ -223,7 +238,7 @@ class S175:
         self._es = buf[B_ES:B_ES + ES_SIZE]
         self._hull = buf[B_HULL:B_HULL + HULL_SIZE]
         self._wv = buf[B_WV:og].reshape(WV_ROWS, nw)
-        self._gu = buf[og:].reshape(3, ng)
+        self._gu = buf[og:o_rec].reshape(3, ng)
         speed = float(speed_mps)
         self._x[IU] = speed
         self._x[IXN] = pos[1]
@@ -312,12 +327,36 @@ class S175:
 
     def nav_state(self) -> tuple[float, float, float, float, float, float, float, float, float, float]:
         """The true state the loop reads every step, in one call (floats): ``(east_m, north_m, heading_rad,
-        sog_mps, cog_rad, u_mps, yaw_rate_rps, roll_rad, rudder_rad, shaft_rpm)``, each equal to its property."""
-        u, v, r, xn, ye, psi, _, phi, delta, n = self._x.tolist()
-        vn, ve = self._velocity_over_ground(u, v, psi, phi)
-        heading = wrap_angle(psi, 0.0)
-        cog = heading if vn == 0.0 and ve == 0.0 else wrap_angle(math.atan2(ve, vn), 0.0)
+        sog_mps, cog_rad, u_mps, yaw_rate_rps, roll_rad, rudder_rad, shaft_rpm)``, each equal to its property
+        (one kernel call, ``s175_kernels.nav_buffer``; SOG by Python's ``math.hypot``, which numba's is not)."""
+        _, ye, xn, heading, vn, ve, cog, u, r, phi, delta, n = nav_buffer(self._buf)
         return ye, xn, heading, math.hypot(vn, ve), cog, u, r, phi, delta, n
+
+    def advance(self, rudder_cmd_rad: float, shaft_cmd_rpm: float, t_s: float, depth_m: float = math.inf
+                ) -> tuple[float, float, float, float, float, float, float, float, float, float]:
+        """:meth:`step`, then :meth:`nav_state` of the new state, in one kernel call."""
+        nav = advance_buffer(self._buf, rudder_cmd_rad, shaft_cmd_rpm, t_s, depth_m)
+        if nav[0]:
+            self._raise(rudder_cmd_rad, shaft_cmd_rpm, t_s, depth_m)
+        _, ye, xn, heading, vn, ve, cog, u, r, phi, delta, n = nav
+        return ye, xn, heading, math.hypot(vn, ve), cog, u, r, phi, delta, n
+
+    def kernel_calls(self) -> tuple[Callable[[], tuple], Callable[[float, float, float, float], tuple]]:
+        """``(nav, advance)``: the kernels of :meth:`nav_state` and :meth:`advance` bound to this ship's
+        buffer, for a hot loop. Each returns ``(status, east_m, north_m, heading_rad, v_north_mps,
+        v_east_mps, cog_rad, u_mps, yaw_rate_rps, roll_rad, rudder_rad, shaft_rpm)``: SOG is
+        ``math.hypot(v_north_mps, v_east_mps)``; a non-zero status (advance only) means the step failed
+        (the state is unchanged): call :meth:`raise_step_error` with the same arguments."""
+        return partial(nav_buffer, self._buf), partial(advance_buffer, self._buf)
+
+    def raise_step_error(self, rudder_cmd_rad: Any, shaft_cmd_rpm: Any, t_s: Any, depth_m: Any) -> None:
+        """Raise the :class:`SimulationError` of a failed step (see :meth:`kernel_calls`)."""
+        self._raise(rudder_cmd_rad, shaft_cmd_rpm, t_s, depth_m)
+
+    @property
+    def record(self) -> np.ndarray:
+        """The recorded nav reads, ``(rows, REC_COLS)`` (columns ``s175_kernels.REC_*``; a view)."""
+        return self._rec[:int(self._buf[B_KREC])]
 
     @property
     def sog_mps(self) -> float:

@@ -15,6 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
+from pytest_mass.interfaces import wrap_angle
 from pytest_mass.world import environment as _environment_module
 from pytest_mass.world.environment import (
     ES_SIZE,
@@ -28,8 +29,9 @@ from pytest_mass.world.environment import (
 )
 from pytest_mass.world.numba_cache import drop_stale_kernel_cache
 
-# the kernels below compile environment.env_loads into themselves (see numba_cache)
-drop_stale_kernel_cache(__file__, _environment_module.__file__)
+# the kernels below compile environment.env_loads and interfaces.wrap_angle into themselves (see numba_cache)
+drop_stale_kernel_cache(__file__, _environment_module.__file__, wrap_angle.__code__.co_filename)
+_wrap = njit(wrap_angle)  # the project's one angle-wrap helper, compiled (bit-identical: tests/test_perstep_forms.py)
 
 # ---------------------------------------------------------------------------------------------
 # Son & Nomoto (1982) / MSS container.m constants (nondimensional unless stated)
@@ -291,9 +293,15 @@ B_PRM = 82  # parameters (4)
 B_DT = 86  # dt_s
 B_NW = 87  # number of wave components
 B_NG = 88  # number of gust components
-B_ES = 89  # environment scalars (ES_SIZE)
+B_NREC = 89  # rows of the own-ship record (0: no record)
+B_KREC = 90  # rows recorded so far
+B_ES = 91  # environment scalars (ES_SIZE)
 B_HULL = B_ES + ES_SIZE  # hull parameters (HULL_SIZE)
-B_WV = B_HULL + HULL_SIZE  # wave components (WV_ROWS x n_waves), then gusts (3 x n_gusts)
+B_WV = B_HULL + HULL_SIZE  # wave components (WV_ROWS x n_waves), gusts (3 x n_gusts), record (B_NREC x REC_COLS)
+
+# the record: one row per nav read, the trace's own-ship columns
+REC_EAST, REC_NORTH, REC_HEADING, REC_U, REC_R, REC_ROLL, REC_RUDDER, REC_RPM = range(8)
+REC_COLS = 8
 
 
 @njit("int64(float64[::1], float64, float64, float64, float64)", cache=True)
@@ -310,6 +318,59 @@ def step_buffer(buf: np.ndarray, dc: float, nc: float, t_s: float, depth_m: floa
         buf[B_WV:og].reshape((WV_ROWS, nw)), buf[og:og + 3 * ng].reshape((3, ng)),
         buf[B_HULL:B_HULL + HULL_SIZE],
     )
+
+
+NAV_TUPLE = "UniTuple(float64, 12)"
+
+
+@njit(cache=True)
+def _nav(buf: np.ndarray, status: float) -> tuple:
+    """``(status, east, north, heading, v_north, v_east, cog, u, r, roll, rudder, rpm)`` of the state in
+    ``buf``, the operations and their order those of ``S175.nav_state`` (``heading`` and ``cog`` wrapped by
+    the compiled ``interfaces.wrap_angle``); with ``status`` 0 the state is also recorded as the next
+    row of the record (while rows are left)."""
+    u = buf[B_X + IU]
+    v = buf[B_X + IV]
+    r = buf[B_X + IR]
+    xn = buf[B_X + IXN]
+    ye = buf[B_X + IYE]
+    psi = buf[B_X + IPSI]
+    phi = buf[B_X + IPHI]
+    delta = buf[B_X + IDELTA]
+    n = buf[B_X + IN]
+    c = math.cos(psi)
+    s = math.sin(psi)
+    cphi = math.cos(phi)
+    vn = c * u - s * cphi * v + buf[B_ES + ES_VC_N]
+    ve = s * u + c * cphi * v + buf[B_ES + ES_VC_E]
+    heading = _wrap(psi, 0.0)
+    cog = heading if vn == 0.0 and ve == 0.0 else _wrap(math.atan2(ve, vn), 0.0)
+    k = int(buf[B_KREC])
+    if status == 0.0 and k < int(buf[B_NREC]):
+        o = B_WV + WV_ROWS * int(buf[B_NW]) + 3 * int(buf[B_NG]) + k * REC_COLS
+        buf[o + REC_EAST] = ye
+        buf[o + REC_NORTH] = xn
+        buf[o + REC_HEADING] = heading
+        buf[o + REC_U] = u
+        buf[o + REC_R] = r
+        buf[o + REC_ROLL] = phi
+        buf[o + REC_RUDDER] = delta
+        buf[o + REC_RPM] = n
+        buf[B_KREC] = k + 1
+    return status, ye, xn, heading, vn, ve, cog, u, r, phi, delta, n
+
+
+@njit(NAV_TUPLE + "(float64[::1])", cache=True)
+def nav_buffer(buf: np.ndarray) -> tuple:
+    """The nav state of a flat ship buffer (status 0), recorded (see ``_nav``)."""
+    return _nav(buf, 0.0)
+
+
+@njit(NAV_TUPLE + "(float64[::1], float64, float64, float64, float64)", cache=True)
+def advance_buffer(buf: np.ndarray, dc: float, nc: float, t_s: float, depth_m: float) -> tuple:
+    """:func:`step_buffer`, then the nav state of the new state in the same call (``_nav``): status 0 and
+    the new state (recorded), or the step's error status (1, 2) and the unchanged state (not recorded)."""
+    return _nav(buf, float(step_buffer(buf, dc, nc, t_s, depth_m)))
 
 
 @njit(cache=True)
