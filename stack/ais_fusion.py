@@ -36,7 +36,7 @@ from pytest_mass.interfaces import AisReport, RadarDetections, TrackReport
 
 from .fusion import Track, Tracker, gate_screen
 from .kalman import cv_matrices, cv_matrices_many, update_many
-from .scan_kernels import is_matching
+from .scan_kernels import dead_reckon, is_matching
 
 KN_MPS = 1852.0 / 3600.0
 _H_FULL = np.eye(4)
@@ -103,11 +103,7 @@ def states_many(targets: list[AisTarget], t_s: float, cfg: AisFusionConfig) -> t
     # x = [p + v dt, v], dt = max(t - t_tx, 0): the same float operations element by element
     rows = np.array([(a.report.east_m, a.report.north_m, a.report.t_tx_s, *a.velocity()) for a in targets],
                     float).reshape(len(targets), 5)
-    dt = np.maximum(t_s - rows[:, 2], 0.0)
-    x = np.empty((len(targets), 4))
-    x[:, 0] = rows[:, 0] + rows[:, 3] * dt
-    x[:, 1] = rows[:, 1] + rows[:, 4] * dt
-    x[:, 2:] = rows[:, 3:]
+    x, dt = dead_reckon(rows, float(t_s))
     dts = dt.tolist()
     P0 = _report_cov(cfg.pos_sigma_m, cfg.vel_sigma_mps)
     P = np.empty((len(targets), 4, 4))

@@ -188,6 +188,12 @@ class TrackAssessment:
     min_range_m: float = math.inf  # the closest range to this vessel so far (Rule 13: where the pass was)
 
 
+def stack_states(tracks: list) -> tuple[np.ndarray, np.ndarray]:
+    """The tracks' states (N, 4) and covariances (N, 4, 4) as two stacks (copies)."""
+    return (np.array([trk.x for trk in tracks], float).reshape(-1, 4),
+            np.array([trk.P for trk in tracks], float).reshape(-1, 4, 4))
+
+
 def forbidden_side(encounter: str, beta_rad: float) -> int:
     """The side the own ship must not alter to (Rule 19(d)): -1 port, +1 starboard, 0 none.
 
@@ -216,18 +222,20 @@ class Awareness:
 
     def update(self, tracks: list, own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float],
                own_course_rad: float, horizon_s: float = math.inf,
-               own_vel_mps: tuple[float, float] | None = None) -> dict[int, TrackAssessment]:
+               own_vel_mps: tuple[float, float] | None = None,
+               states: tuple[np.ndarray, np.ndarray] | None = None) -> dict[int, TrackAssessment]:
         """Assess every confirmed track against the route velocity; returns the assessments by id.
 
         ``tracks`` are :class:`pytest_mass_baseline.fusion.Track` objects (``.track_id``, ``.x``, ``.P``).
         ``horizon_s`` is the time left to the goal: a CPA after it is judged by the distance at the
         horizon (the voyage ends at the goal). ``own_vel_mps``: the actual own velocity, for
-        ``tcpa_now_s`` (default: the route velocity).
+        ``tcpa_now_s`` (default: the route velocity). ``states``: the tracks' :func:`stack_states`, if known.
         """
         cfg = self.config
         seen: set[int] = set()
         tracks = list(tracks)
-        geo, sigma = self._geometry(tracks, own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps)
+        geo, sigma = self._geometry(tracks, own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps,
+                                    states)
         for trk, (tcpa, dcpa, rng, rdot, beta, tcpa_now, dcpa_now, d_eff, _), c, sig in zip(tracks, *geo, sigma,
                                                                                         strict=True):
             tid = trk.track_id
@@ -277,16 +285,15 @@ class Awareness:
 
     @staticmethod
     def _geometry(tracks: list, own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float],
-                  own_course_rad: float, horizon_s: float, own_vel_mps: tuple[float, float] | None
-                  ) -> tuple[tuple[list, list], list[float]]:
+                  own_course_rad: float, horizon_s: float, own_vel_mps: tuple[float, float] | None,
+                  states: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[tuple[list, list], list[float]]:
         """Per track: (tcpa, dcpa, range, range rate, beta, tcpa_now, dcpa_now, d_eff, -) and the class index, and
         sigma_DCPA: :func:`cpa_with_sigma` with the route velocity, :func:`cpa` with the actual one (default: the
         route velocity), the horizon distance and :func:`classify_encounter`, the same numbers as those calls
         (``scan_kernels.cpa_geometry``; the variance ``g' P g`` as one stack of the same BLAS products)."""
         if not tracks:
             return ([], []), []
-        X = np.array([trk.x for trk in tracks], float).reshape(-1, 4)
-        P = np.array([trk.P for trk in tracks], float).reshape(-1, 4, 4)
+        X, P = stack_states(tracks) if states is None else states
         ve, vn = own_vel_mps if own_vel_mps is not None else route_vel_mps
         out, cls, g = cpa_geometry(X, float(own_pos_m[0]), float(own_pos_m[1]), float(route_vel_mps[0]),
                                    float(route_vel_mps[1]), float(ve), float(vn), float(own_course_rad),

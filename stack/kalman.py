@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .scan_kernels import cv_stack
+
 _I4 = np.eye(4)
 
 
@@ -34,15 +36,9 @@ def cv_matrices_many(dt_s: list[float], accel_sigma_mps2: float) -> tuple[np.nda
     """:func:`cv_matrices` of every interval in ``dt_s``, stacked (N, 4, 4); the same numbers bit for bit
     (the powers are Python's, as in :func:`cv_matrices`; NumPy's array power may round otherwise)."""
     n = len(dt_s)
-    F = np.zeros((n, 4, 4))
-    F[:, 0, 0] = F[:, 1, 1] = F[:, 2, 2] = F[:, 3, 3] = 1.0
-    F[:, 0, 2] = F[:, 1, 3] = dt_s
     coef = np.array([(d**4 / 4.0, d**3 / 2.0, d**2) for d in dt_s], float).reshape(n, 3)
-    M = np.zeros((n, 4, 4))
-    M[:, 0, 0] = M[:, 1, 1] = coef[:, 0]
-    M[:, 0, 2] = M[:, 1, 3] = M[:, 2, 0] = M[:, 3, 1] = coef[:, 1]
-    M[:, 2, 2] = M[:, 3, 3] = coef[:, 2]
-    return F, accel_sigma_mps2**2 * M
+    # F = I + dt [e, n <- ve, vn], Q = q M (one kernel, the numbers of the former array assignments)
+    return cv_stack(np.asarray(dt_s, float).reshape(n), coef, accel_sigma_mps2**2)
 
 
 class KalmanCV:

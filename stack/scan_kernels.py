@@ -395,3 +395,13 @@ def cv_stack(dt, coef, q):  # pragma: no cover - jit
         Q[k, 0, 2] = Q[k, 1, 3] = Q[k, 2, 0] = Q[k, 3, 1] = q * b
         Q[k, 2, 2] = Q[k, 3, 3] = q * c
     return F, Q
+
+
+@njit(cache=True)
+def hit_llr(ln_pd, ln_2pi, d2, det, beta, amp, i, j):  # pragma: no cover - jit
+    """``Tracker._hit_llr`` of the pairs (i[k], j[k]): ln Pd - ln beta_j - ln 2 pi - ln|S| / 2 - d2 / 2 + amp_j."""
+    out = np.empty(i.shape[0])
+    for k in range(i.shape[0]):
+        a, b = i[k], j[k]
+        out[k] = ln_pd - math.log(beta[b]) - ln_2pi - 0.5 * math.log(det[a, b]) - 0.5 * d2[a, b] + amp[b]
+    return out

@@ -298,3 +298,17 @@ def test_cv_stack_and_dead_reckoning_equal_the_former_arrays() -> None:
     x[:, 2:] = rows[:, 3:]
     gx, gdt = dead_reckon(rows, t)
     assert _same(gx, x) and _same(gdt, dt)
+
+
+def test_hit_llr_equals_the_tracker_formula() -> None:
+    from pytest_mass_baseline.fusion import _LN_2PI, Tracker
+    from pytest_mass_baseline.scan_kernels import hit_llr
+
+    rng = np.random.default_rng(5)
+    trk = Tracker()
+    d2, det = rng.uniform(0.0, 12.0, (7, 9)), rng.uniform(1e2, 1e9, (7, 9))
+    beta, amp = rng.uniform(1e-9, 1e-5, 9), rng.uniform(-4.0, 4.0, 9)
+    i, j = np.array([0, 2, 3, 6], np.int64), np.array([4, 0, 8, 1], np.int64)
+    want = [trk._hit_llr(float(d2[a, b]), float(det[a, b]), float(beta[b]), float(amp[b]))
+            for a, b in zip(i, j, strict=True)]
+    assert _same(hit_llr(math.log(trk.config.p_detect), _LN_2PI, d2, det, beta, amp, i, j), np.array(want))
