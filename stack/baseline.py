@@ -24,7 +24,7 @@ from pytest_mass.interfaces import (
 )
 
 from .ais_fusion import AisFusion, AisFusionConfig, empty_scan
-from .awareness import Awareness, AwarenessConfig
+from .awareness import Awareness, AwarenessConfig, stack_states
 from .cdca import CDCAConfig, Obstacle, VelocityObstacleCDCA
 from .control import HeadingAutopilot, HeadingAutopilotConfig, SpeedController, SpeedControllerConfig
 from .fusion import Tracker, TrackerConfig
@@ -34,6 +34,7 @@ from .perstep import HDG, N_STATE, pack, params, unpack
 from .perstep import control as kernel_control
 from .perstep import step as kernel_step
 from .planning import GlobalPlanner, segment_free
+from .scan_kernels import track_polar
 from .visibility import VisibilityConfig, VisibilityEstimator, rule19_encounter
 
 _EMPTY = np.zeros((0, 2))
@@ -357,10 +358,12 @@ class BaselineStack:
         chi_r = self._route_course(pos)
         route_vel = (self.cruise_mps * math.sin(chi_r), self.cruise_mps * math.cos(chi_r))
         confirmed = self.fusion.fuse(self.tracker, obs.t_s)  # radar tracks fused with AIS, AIS-only tracks
-        restricted = self.visibility.update(obs.t_s, confirmed, pos)
+        states = stack_states(confirmed)  # their x and P as stacks, once for the visibility, awareness and CDCA
+        polar = track_polar(*states, pos[0], pos[1])  # position sigma, range, bearing
+        restricted = self.visibility.update(obs.t_s, confirmed, pos, polar)
         horizon = math.hypot(self.goal[0] - pos[0], self.goal[1] - pos[1]) / max(self.cruise_mps, 0.5) \
             + self.config.goal_horizon_margin_s
-        state = self.awareness.update(confirmed, pos, route_vel, own.heading_rad, horizon, (ve, vn))
+        state = self.awareness.update(confirmed, pos, route_vel, own.heading_rad, horizon, (ve, vn), states)
         # an active track lost (not passed) keeps CA on for a while
         active_now = {tid for tid, a in state.items() if a.active}
         for tid in self._active_ids - set(state):
@@ -378,10 +381,9 @@ class BaselineStack:
         # CDCA at the scan rate
         if self.ca_active:
             obstacles = []
-            for trk in confirmed:
-                a = state[trk.track_id]
-                sig = math.sqrt(max(float(trk.P[0, 0]), float(trk.P[1, 1])))
-                obstacles.append(Obstacle((float(trk.x[0]), float(trk.x[1])), (float(trk.x[2]), float(trk.x[3])),
+            for trk, x, sig in zip(confirmed, states[0].tolist(), polar[0].tolist(), strict=True):
+                a = state[trk.track_id]  # sig = sqrt(max(P00, P11))
+                obstacles.append(Obstacle((x[0], x[1]), (x[2], x[3]),
                                           sig, rule19_encounter(a.encounter, restricted), a.active, a.tcpa_s,
                                           a.range_m, a.forbid_side,
                                           a.ref_course_rad, a.tcpa_now_s, a.close_quarters, a.min_range_m))
