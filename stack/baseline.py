@@ -1,6 +1,7 @@
 """The baseline autonomy stack: fusion -> awareness -> planning/CDCA -> guidance -> control.
 
-Rates: own-ship filter, guidance and control every step (plain float math, a few microseconds);
+Rates: own-ship filter, guidance and control every step (one compiled call, ``perstep.py``, on the steps
+without a scan; the Python forms, bit-identical, on the others);
 tracking, situational awareness and CDCA only when a radar scan arrives (``observation.radar``);
 the global route once at the first step and again when an avoidance manoeuvre ends. See
 ``stack/README.md``.
@@ -166,21 +167,27 @@ class BaselineStack:
         self._last_tcpa: dict[int, float] = {}
         # the per-step kernel's state (perstep.py); the objects above hold it on the Python steps
         self._x = np.zeros(N_STATE)
-        self._p = params(self)
+        self._p = params(self)  # again at the first step, after a subclass' reset
         self._seg: dict[str, np.ndarray] = {}
         self._seg_of: dict[str, list] = {}
         self._fast = False  # the state is in _x and the next ordinary step may run the kernel
 
     def _pack(self) -> None:
-        """After a Python step: its state into the kernel's, and whether the kernel can run the next step."""
+        """After a Python step: its state into the kernel's, and whether the kernel can run the next step (the
+        stock filter, guidance, control and goal approach: what the kernel compiles)."""
         pack(self)
         guid = self.reroute_guidance if len(self.reroute) and not self.follow_route else self.route_guidance
-        self._fast = self.started and len(guid.waypoints) >= 2
+        cls = type(self)
+        self._fast = (self.started and len(guid.waypoints) >= 2 and type(self.own) is OwnShipFilter
+                      and type(self.autopilot) is HeadingAutopilot and type(self.speed_ctl) is SpeedController
+                      and type(self.route_guidance) is ILOSGuidance and type(self.reroute_guidance) is ILOSGuidance
+                      and cls._goal_approach is BaselineStack._goal_approach and cls._crab is BaselineStack._crab
+                      and cls.turning_radius_m is BaselineStack.turning_radius_m)
 
     def _kernel_step(self, reading: OwnShipReading) -> Command:
         """An ordinary step (no scan) in one compiled call: the Python steps' filter, guidance and control."""
         x = self._x
-        code, a, b, c, d, e = kernel_step(x, self._p, self._seg["route_guidance"], self._seg["reroute_guidance"],
+        code, a, b, c, d, e = kernel_step(x, self._p, self._seg_route, self._seg_reroute,
                                            reading.position_m, reading.sog_mps, reading.cog_rad, reading.heading_rad,
                                            reading.yaw_rate_rps, reading.speed_mps, reading.t_s,
                                            getattr(reading, "gnss_valid", True), reading.shaft_rpm)
@@ -254,6 +261,7 @@ class BaselineStack:
         self.route_guidance.set_path([tuple(p) for p in self.global_path])
         self.autopilot.reset(own.heading_rad)
         self.started = True
+        self._p = params(self)
 
     def _crab(self) -> float:
         """Low-passed crab angle ``beta = COG - heading`` (drift by current and wind).

@@ -14,6 +14,9 @@ rudder saturation and conditional-integration anti-windup.
 
 Speed: shaft-speed feed-forward from a speed -> rpm map of the ship plus a PI on the speed-log
 error with clamping anti-windup.
+
+The baseline stack's steps without a radar scan run the compiled twins of both (``perstep.py``, checked
+against these forms bit for bit).
 """
 
 from __future__ import annotations

@@ -10,7 +10,8 @@ Fossen 2021, *Handbook of Marine Craft Hydrodynamics and Motion Control*, 2nd ed
 written here in east/north with compass angles. The waypoint is switched when the along-track
 distance to it falls below the acceptance radius. The integral state is reset on switching and
 clamped (``kappa * y_int`` of 300 m covers a 20 deg crab angle at the 700 m lookahead). Everything
-is plain float math: this runs every step.
+is plain float math: this runs every step (the baseline stack's steps without a radar scan run its
+compiled twin in ``perstep.py``, checked against this form bit for bit).
 """
 
 from __future__ import annotations

@@ -3,7 +3,9 @@
 A complementary filter in plain float arithmetic (it runs every
 step, so no numpy): heading from gyro compass integrated with the rate gyro, position from GNSS
 blended with the predicted position, velocity from GNSS SOG/COG. It is the steady-state form of a
-per-axis constant-velocity Kalman filter (an alpha-beta filter; Bar-Shalom et al. 2001, 6.5).
+per-axis constant-velocity Kalman filter (an alpha-beta filter; Bar-Shalom et al. 2001, 6.5). The baseline
+stack runs its compiled twin (``perstep.py``, one call per step with guidance and control) on the steps
+without a radar scan and this form on the others; this form is also the twin's oracle.
 """
 
 from __future__ import annotations

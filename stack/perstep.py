@@ -451,6 +451,7 @@ def pack(stack: Any) -> None:
         if stack._seg_of.get(name) is not g.waypoints:
             stack._seg_of[name] = g.waypoints
             stack._seg[name] = segments(g)
+    stack._seg_route, stack._seg_reroute = stack._seg["route_guidance"], stack._seg["reroute_guidance"]
 
 
 def unpack(stack: Any) -> None:

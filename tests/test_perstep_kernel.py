@@ -243,3 +243,21 @@ def test_whole_runs_with_the_kernel_equal_the_python_forms(case):
                  "stack_position_m", "ca_active"):
         assert getattr(fast.trace, name).tobytes() == getattr(slow.trace, name).tobytes(), name
     assert repr(sorted(fast.pis.items())) == repr(sorted(slow.pis.items()))
+
+
+def test_a_subclass_with_its_own_goal_approach_runs_on_the_python_forms():
+    """The kernel compiles the stock methods: a stack that overrides one of them never runs it."""
+    calls = []
+
+    class OwnApproach(BaselineStack):
+        def _goal_approach(self, psi_d, u_d):  # noqa: ANN001, ANN202
+            calls.append(self.t_s)
+            return super()._goal_approach(psi_d, u_d)
+
+    data = yaml.safe_load(Path(IMAZU_14).read_text(encoding="utf-8"))
+    data["duration_s"] = 12.0  # before the avoidance (on a reroute there is no goal approach)
+    stack, stock = OwnApproach(), BaselineStack()
+    sc = pytest_mass.load_scenario(data)
+    mine, ref = pytest_mass.run(sc, stack=stack), pytest_mass.run(sc, stack=stock)
+    assert len(calls) == len(mine.trace.t_s) and not stack._fast and stock._fast
+    assert mine.trace.rudder_cmd_rad.tobytes() == ref.trace.rudder_cmd_rad.tobytes()
