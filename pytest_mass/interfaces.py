@@ -229,6 +229,10 @@ class TrackReport:
     encounter: str = "none"  # one of ENCOUNTERS
 
 
+_NO_PATH = np.zeros((0, 2))
+"""The base of the default plans: a view of it is a new empty (0, 2) float array at a third of the cost."""
+
+
 @dataclass(slots=True)
 class Telemetry:
     """What the stack reports after each step; the harness records it and scores desired vs actual.
@@ -246,8 +250,8 @@ class Telemetry:
     own_heading_rad: float
     tracks: tuple[TrackReport, ...] = ()
     tracks_updated: bool = False
-    global_path_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    reroute_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    global_path_m: np.ndarray = field(default_factory=_NO_PATH.view)  # a new empty (0, 2) array each time
+    reroute_m: np.ndarray = field(default_factory=_NO_PATH.view)
     restricted_visibility: bool = False  # the stack's estimate: visibility restricted (COLREG Rule 19)
 
 

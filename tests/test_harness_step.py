@@ -251,3 +251,10 @@ def test_a_failed_ship_step_keeps_every_step_before(monkeypatch):
     tr = err.value.trace
     assert tr.n_steps == 201 and math.isnan(tr.depth_m[200]) and tr.rudder_cmd_rad[200] == 0.05
     assert np.column_stack([tr.own_position_m, tr.own_heading_rad]).tobytes() == _replay(tr)[:, :3].tobytes()
+
+
+def test_telemetry_default_plans_are_new_empty_float_arrays():
+    a, b = (Telemetry(0.0, 8.0, False, np.zeros(2), 0.0) for _ in range(2))
+    for p in (a.global_path_m, a.reroute_m, b.global_path_m):
+        assert p.shape == (0, 2) and p.dtype == np.float64 and p.flags.writeable
+    assert a.global_path_m is not b.global_path_m and a.global_path_m is not a.reroute_m

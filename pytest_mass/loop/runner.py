@@ -178,33 +178,25 @@ class RunCrashed(Exception):
 def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, seed: int, stack: Stack,
              timeout_s: float | None = None) -> Trace:
     """Run one scenario in closed loop with ``stack`` and return its trace (``timeout_s``: wall-clock limit)."""
-    root_ss = np.random.SeedSequence(seed)
-    env_ss, radar_ss, sens_ss = root_ss.spawn(3)
     dt = scenario.dt_s
     n_max = int(math.floor(scenario.duration_s / dt + 1e-9)) + 1
     own = scenario.own_ship
     draft = own.draft_m if own.draft_m is not None else S175_PARTICULARS.draft_m
+    chart, ship, tr, suite, context = _build(scenario, weather, radar_profile, seed, n_max, draft)
 
-    chart = load_port(scenario.port).local(*(scenario.origin or (0.0, 0.0)))
-    occupancy = chart.occupancy(draft, own.min_ukc_m)
-    # the ship records its own-ship columns of the trace in its kernel buffer (copied in by _finish)
-    ship = S175(name="own_ship", position_m=own.position_m, heading_rad=math.radians(own.heading_deg),
-                speed_mps=own.speed_mps, draft_m=draft, dt_s=dt,
-                environment=Environment(weather, np.random.default_rng(env_ss)), record_steps=n_max)
-    tr = _trace_with_targets(scenario, n_max, draft)
-    # radar, own-ship sensors, AIS and lookout (their generators spawned after the existing ones), faults
-    suite = SensorSuite(scenario, weather, radar_profile, tr, chart.line_of_sight, (radar_ss, sens_ss, *root_ss.spawn(2)))
-    context = replace(_context(scenario, draft, occupancy, radar_profile, seed),
-                      ais_receiver=suite.ais is not None, lookout=suite.lookout is not None)
-
-    # local aliases of the per-step buffers (filled in place; the hot loop avoids attribute lookups)
-    stack_pos, sog, depth = tr.stack_position_m, tr.own_sog_mps, tr.depth_m
-    rud_cmd, rpm_cmd, des_hdg, des_spd, ca = tr.rudder_cmd_rad, tr.shaft_cmd_rpm, tr.desired_heading_rad, \
-        tr.desired_speed_mps, tr.ca_active
+    # local aliases of the per-step buffers (filled in place; the hot loop avoids attribute lookups); the
+    # harness's own floats and bools through memoryviews (cheaper stores), the stack's values through NumPy
+    stack_pos, des_hdg, des_spd, ca = tr.stack_position_m, tr.desired_heading_rad, tr.desired_speed_mps, tr.ca_active
+    sog, depth, rud_cmd, rpm_cmd, restricted = (memoryview(x) for x in (
+        tr.own_sog_mps, tr.depth_m, tr.rudder_cmd_rad, tr.shaft_cmd_rpm, tr.stack_restricted_visibility))
     scans: list[RadarScan] = suite.scans
-    restricted = tr.stack_restricted_visibility
     trk_rows: list[tuple] = []
     last_global = last_reroute = None
+    # plan changes as times and waypoints, zipped into the trace at the end (no tuple per change: a stack that
+    # makes a new array every step would otherwise fill the collector's young generation with them)
+    plans: tuple[list[float], list[np.ndarray], list[float], list[np.ndarray]] = ([], [], [], [])
+    global_t, global_wp, reroute_t, reroute_wp = (x.append for x in plans)
+    ndarray, no_waypoints = np.ndarray, _NO_WAYPOINTS
     goal = own.goal_m
     goal_r2 = own.goal_radius_m**2
 
@@ -254,10 +246,14 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
                                      trk.tcpa_s, trk.dcpa_m, trk.encounter))
             if tel.global_path_m is not last_global:
                 last_global = tel.global_path_m
-                tr.global_paths.append((t, _waypoints(last_global)))
+                global_t(t)
+                global_wp(no_waypoints if type(last_global) is ndarray and not last_global.size
+                          else _waypoints(last_global))
             if tel.reroute_m is not last_reroute:
                 last_reroute = tel.reroute_m
-                tr.reroutes.append((t, _waypoints(last_reroute)))
+                reroute_t(t)
+                reroute_wp(no_waypoints if type(last_reroute) is ndarray and not last_reroute.size
+                           else _waypoints(last_reroute))
             if (e - goal_e) ** 2 + (nn - goal_n) ** 2 <= goal_r2:
                 n = i + 1
                 break
@@ -269,10 +265,10 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
         if isinstance(exc, RunTimeout):
             exc = RunTimeout(exc.limit_s, stack, where, t)
         observed = i + 1 if obs is not None and obs.t_s == t else i  # the steps whose observation was made
-        raise RunCrashed(suite.record(_finish(tr, i + 1, draft, scans, trk_rows, ship.record), observed), t) from exc
+        raise RunCrashed(suite.record(_finish(tr, i + 1, draft, scans, trk_rows, ship.record, plans), observed), t) from exc
     finally:
         dog.cancel()
-    return suite.record(_finish(tr, n, draft, scans, trk_rows, ship.record))
+    return suite.record(_finish(tr, n, draft, scans, trk_rows, ship.record, plans))
 
 
 _NO_WAYPOINTS = np.zeros((0, 2))
@@ -280,10 +276,29 @@ _NO_WAYPOINTS = np.zeros((0, 2))
 
 
 def _waypoints(path: Any) -> np.ndarray:
-    """A plan as the trace records it: a (P, 2) float copy (an empty one without a copy)."""
-    if type(path) is np.ndarray and not path.size:
-        return _NO_WAYPOINTS
+    """A plan as the trace records it: a (P, 2) float copy (the runner records an empty array as
+    ``_NO_WAYPOINTS`` without calling this)."""
     return np.array(path, float).reshape(-1, 2)
+
+
+def _build(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, seed: int, n_max: int, draft: float
+           ) -> tuple[Any, S175, Trace, SensorSuite, ScenarioContext]:
+    """The world of one run: the local chart, the own ship, the trace, the sensor suite and the stack's context."""
+    root_ss = np.random.SeedSequence(seed)
+    env_ss, radar_ss, sens_ss = root_ss.spawn(3)
+    own = scenario.own_ship
+    chart = load_port(scenario.port).local(*(scenario.origin or (0.0, 0.0)))
+    occupancy = chart.occupancy(draft, own.min_ukc_m)
+    # the ship records its own-ship columns of the trace in its kernel buffer (copied in by _finish)
+    ship = S175(name="own_ship", position_m=own.position_m, heading_rad=math.radians(own.heading_deg),
+                speed_mps=own.speed_mps, draft_m=draft, dt_s=scenario.dt_s,
+                environment=Environment(weather, np.random.default_rng(env_ss)), record_steps=n_max)
+    tr = _trace_with_targets(scenario, n_max, draft)
+    # radar, own-ship sensors, AIS and lookout (their generators spawned after the existing ones), faults
+    suite = SensorSuite(scenario, weather, radar_profile, tr, chart.line_of_sight, (radar_ss, sens_ss, *root_ss.spawn(2)))
+    context = replace(_context(scenario, draft, occupancy, radar_profile, seed),
+                      ais_receiver=suite.ais is not None, lookout=suite.lookout is not None)
+    return chart, ship, tr, suite, context
 
 
 _REAL = (float, int, np.floating, np.integer)
@@ -330,10 +345,13 @@ def _context(scenario: Scenario, draft: float, occupancy: OccupancyGrid, radar_p
         radar_max_range_m=radar_profile.max_range_m, seed=seed)
 
 
-def _finish(tr: Trace, n: int, draft: float, scans: list[RadarScan], trk_rows: list[tuple], own: np.ndarray
-            ) -> Trace:
+def _finish(tr: Trace, n: int, draft: float, scans: list[RadarScan], trk_rows: list[tuple], own: np.ndarray,
+            plans: tuple[list, list, list, list]) -> Trace:
     """Cut the trace to the ``n`` steps that ran, fill in the own ship's recorded columns (``own``: the
-    S175's record, at least ``n`` rows) and add the detections and track samples."""
+    S175's record, at least ``n`` rows) and add the plans (times and waypoints of the global paths, then
+    of the reroutes), detections and track samples."""
+    tr.global_paths.extend(zip(plans[0], plans[1], strict=True))
+    tr.reroutes.extend(zip(plans[2], plans[3], strict=True))
     rec = own[:n]
     tr.own_position_m[:n, 0] = rec[:, REC_EAST]
     tr.own_position_m[:n, 1] = rec[:, REC_NORTH]

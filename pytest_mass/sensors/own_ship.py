@@ -81,7 +81,7 @@ class OwnShipSensors:
         self._rudder = math.radians(c.rudder_sigma_deg)
         self._scale = np.array([c.gnss_sigma_m, c.gnss_sigma_m, c.sog_sigma_mps, 1.0, self._gyro, self._rate,
                                 c.log_sigma_mps, self._rudder, c.shaft_rpm_sigma])
-        self._noise: list[list[float]] = []  # a block of scaled normal rows, as floats (cheap to index)
+        self._noise: list[tuple[float, ...]] = []  # a block of scaled normal rows, as floats (cheap to index)
         self._k = 0
         self._reads0 = 0  # reads before the current block
         self._next_fix_s = -math.inf
@@ -94,7 +94,9 @@ class OwnShipSensors:
     def _refill(self) -> None:
         # sigma * z, as the per-read products were (a product of two floats is the same either way round)
         self._reads0 += len(self._noise)
-        self._noise = (self.rng.standard_normal((self._BLOCK, 9)) * self._scale).tolist()
+        # rows as tuples of floats: the collector untracks them at once, where lists of a long-lived block
+        # would be promoted to its oldest generation and bring on full collections of the whole heap
+        self._noise = list(zip(*(self.rng.standard_normal((self._BLOCK, 9)) * self._scale).T.tolist(), strict=True))
         self._k = 0
 
     def read(self, t_s: float, position_m, heading_rad: float, sog_mps: float, cog_rad: float,
@@ -113,7 +115,7 @@ class OwnShipSensors:
                               float(wrap_angle(heading_rad + z_gyro, 0.0)), float(yaw_rate_rps + z_rate),
                               float(speed_mps + z_log), float(rudder_rad + z_rudder), float(shaft_rpm + z_rpm))
 
-    def _fix(self, t_s: float, position_m, sog_mps: float, cog_rad: float, z: list[float]) -> None:
+    def _fix(self, t_s: float, position_m, sog_mps: float, cog_rad: float, z: tuple[float, ...]) -> None:
         """A new GNSS fix (position, SOG, COG) from the true values and this read's noise row ``z``."""
         c = self.config
         self._next_fix_s = (t_s if self._next_fix_s == -math.inf else self._next_fix_s) + c.gnss_period_s
