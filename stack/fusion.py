@@ -33,7 +33,15 @@ from scipy.optimize import linear_sum_assignment
 from pytest_mass.interfaces import RadarDetections, TrackReport
 
 from .kalman import KalmanCV, cv_matrices, predict_many, update_many
-from .scan_kernels import amplitude_clip, gate_pairs, is_matching, measurements, merge_pairs, pair_mahalanobis
+from .scan_kernels import (
+    amplitude_clip,
+    gate_pairs,
+    hit_llr,
+    is_matching,
+    measurements,
+    merge_pairs,
+    pair_mahalanobis,
+)
 
 __all__ = ["KalmanCV", "Track", "Tracker", "TrackerConfig", "cv_matrices", "polar_to_enu"]
 
@@ -341,13 +349,17 @@ class Tracker:
             # GNN: linear_sum_assignment on the d2 cost
             rows, cols = linear_sum_assignment(cost + bias)
             pairs = [(i, j) for i, j in zip(rows.tolist(), cols.tolist(), strict=True) if not d2[i, j] > cfg.gate_chi2]
-        for i, j in pairs:
+        pi, pj = np.array([p[0] for p in pairs], np.int64), np.array([p[1] for p in pairs], np.int64)
+        # L = min(cap, L + _hit_llr(d2, |S|, beta_j, amp_j)) of each pair (the increments in one kernel)
+        conf = []
+        for i, add in zip(pi.tolist(), hit_llr(math.log(cfg.p_detect), _LN_2PI, d2, det, meas.beta, meas.amp, pi,
+                                               pj).tolist(), strict=True):
             trk = self.tracks[i]
-            trk.llr = min(cfg.llr_cap, trk.llr + self._hit_llr(float(d2[i, j]), float(det[i, j]),
-                                                               float(meas.beta[j]), float(meas.amp[j])))
-            hit[i] = True
-            meas.assigned[j] = True
-            used_by_confirmed[j] = trk.confirmed
+            trk.llr = min(cfg.llr_cap, trk.llr + add)
+            conf.append(trk.confirmed)
+        hit[pi] = True
+        meas.assigned[pj] = True
+        used_by_confirmed[pj] = conf
         self._update_tracks([self.tracks[i] for i, _ in pairs], [j for _, j in pairs], meas,
                             None if self._stack is None else [i for i, _ in pairs])
         self._stack = None
