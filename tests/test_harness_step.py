@@ -234,22 +234,20 @@ def test_a_crash_inside_observe_keeps_the_rows_observed_before(monkeypatch, faul
 
 
 def test_a_failed_ship_step_keeps_every_step_before(monkeypatch):
-    """A world error in the fused step (here a NaN depth at step 200) ends the run with the rows that ran."""
-    from pytest_mass.world.chart import LocalChart
+    """A world error in the fused step (here the kernel is given a NaN depth at t = 20 s) ends the run with
+    the rows that ran, the failed step's command included."""
+    kernel_calls = S175.kernel_calls
 
-    depth_at = LocalChart.depth_at
-    calls = []
+    def with_bad_depth(self):
+        nav, advance = kernel_calls(self)
+        return nav, lambda rud, rpm, t, d: advance(rud, rpm, t, math.nan if t >= 20.0 else d)
 
-    def bad_depth(self, e, n):
-        calls.append(1)
-        return math.nan if len(calls) == 201 else depth_at(self, e, n)
-
-    monkeypatch.setattr(LocalChart, "depth_at", bad_depth)
+    monkeypatch.setattr(S175, "kernel_calls", with_bad_depth)
     with pytest.raises(runner.RunCrashed) as err:
         runner.simulate(_scenario(), WEATHER.load("ideal"), RADAR.load("nominal"), 11, _Hold())
-    assert isinstance(err.value.__cause__, SimulationError) and "non-finite input" in str(err.value.__cause__)
+    assert isinstance(err.value.__cause__, SimulationError) and "at t = 20.0 s" in str(err.value.__cause__)
     tr = err.value.trace
-    assert tr.n_steps == 201 and math.isnan(tr.depth_m[200]) and tr.rudder_cmd_rad[200] == 0.05
+    assert tr.n_steps == 201 and err.value.t_s == 20.0 and tr.rudder_cmd_rad[200] == 0.05
     assert np.column_stack([tr.own_position_m, tr.own_heading_rad]).tobytes() == _replay(tr)[:, :3].tobytes()
 
 

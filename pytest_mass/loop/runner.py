@@ -207,7 +207,7 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
     obs: Observation | None = None
     # one kernel call per step advances the ship and reads (and records) its new state
     nav_now, advance = ship.kernel_calls()
-    observe, depth_at = suite.observe, chart.depth_at
+    observe, depth_at, open_sea, inf = suite.observe, chart.depth_at, chart.is_open_sea, math.inf
     goal_e, goal_n = goal[0], goal[1]
     dog = _Watchdog(timeout_s)
     try:
@@ -217,7 +217,7 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
             t = i * dt
             _, e, nn, h, vn, ve, cog, u_i, r_i, roll_i, rud_i, rpm_i = nav
             sog[i] = s = hypot(vn, ve)
-            depth[i] = d = depth_at(e, nn)
+            depth[i] = d = inf if open_sea else depth_at(e, nn)
             obs = observe(i, t, e, nn, h, s, cog, r_i, u_i, rud_i, rpm_i, roll_i)
             where = "step"
             cmd = stack.step(obs)

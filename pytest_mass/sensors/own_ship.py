@@ -103,10 +103,12 @@ class OwnShipSensors:
              yaw_rate_rps: float, speed_mps: float, rudder_rad: float, shaft_rpm: float) -> OwnShipReading:
         """One reading at ``t_s`` (``position_m``: [east, north]). GNSS values are refreshed every ``gnss_period_s``."""
         k = self._k
-        if k >= len(self._noise):
+        try:
+            z = self._noise[k]
+        except IndexError:  # the block is used up (or none drawn yet)
             self._refill()
             k = 0
-        z = self._noise[k]
+            z = self._noise[0]
         self._k = k + 1
         if t_s >= self._fix_due_s:
             self._fix(t_s, position_m, sog_mps, cog_rad, z)
