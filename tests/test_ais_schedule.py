@@ -66,7 +66,12 @@ def test_schedule_kernel_equals_the_numpy_schedule(seed: int) -> None:
             yaw[j] = math.radians(float(rng.choice([0.0, 10.0, -10.0, 12.0, 9.0]))) / 60.0 * float(
                 rng.choice([1.0, 1.0 + 1e-15, 1.0 - 1e-15]))
         due, nxt, earliest, interval = _reference_schedule(t, speeds, yaw, class_a, enabled, anchored, thr, last, nxt, 1.0)
-        due_k, earliest_k = schedule(t, speeds, yaw, class_a, enabled, anchored, thr, last_k, next_k, interval_k, 1.0)
+        bias_t = np.where(np.random.default_rng(int(t * 10)).random(k) < 0.5, np.nan, t - 5.0)
+        sent = np.zeros(k, np.int64)
+        due_k, earliest_k, decay_k = schedule(t, speeds, yaw, class_a, enabled, anchored, thr, last_k, next_k,
+                                              interval_k, 1.0, bias_t, 600.0, sent)
+        assert decay_k.tolist() == [-(0.0 if b != b else t - b) / 600.0 for b in bias_t[due_k].tolist()]
+        assert sent.tolist() == [int(j in set(due_k.tolist())) for j in range(k)]
         assert due_k.tolist() == due.tolist() and earliest_k == earliest
         assert np.array_equal(last_k, last, equal_nan=True) and np.array_equal(next_k, nxt)
         assert np.array_equal(interval_k, interval)
@@ -176,6 +181,28 @@ def _former_transmit(self, t: float, due: np.ndarray, positions_m, headings_rad,
 class _FormerAis(AisSimulator):
     _transmit = _former_transmit
 
+    def __init__(self, transponders, geo, rng, params=None):
+        super().__init__(transponders, geo, rng, params)
+        self._to_lonlat_point = geo.to_lonlat_point  # the frame's own (Python float) conversion, as before
+
+    def _schedule(self, t, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s, own_position_m, courses_rad):
+        """The schedule (its kernel, tested above; a scratch count and decay) and then the former transmission."""
+        speeds, yaw_rates = np.asarray(speeds_mps, dtype=float), np.asarray(yaw_rates_rad_s, dtype=float)
+        if not self._phased:
+            self._phased = True
+            interval = self.intervals_s(speeds, yaw_rates)
+            first = self._enabled & np.isnan(self._last_s)
+            if first.any():
+                self._last_s[first] = t - self._rng.uniform(0.0, 1.0, size=int(first.sum())) * interval[first]
+                self._next_s[first] = self._last_s[first] + interval[first]
+        due, self._earliest_s, _ = schedule(t, speeds, yaw_rates, self._class_a, self._enabled, self._anchored,
+                                            self.params.turn_threshold_deg_min, self._last_s, self._next_s,
+                                            self._interval_s, self.params.schedule_check_s, self._bias_t_s.copy(),
+                                            self.params.gnss_bias_tau_s, np.zeros_like(self.transmitted))
+        if due.size:
+            self._transmit(t, due, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s, own_position_m,
+                           courses_rad)
+
 
 @pytest.mark.parametrize("seed", range(5))
 def test_transmission_kernel_is_the_former_float_loop(seed: int) -> None:
@@ -207,3 +234,18 @@ def test_transmission_kernel_is_the_former_float_loop(seed: int) -> None:
     assert new._rng.bit_generator.state == old._rng.bit_generator.state
     assert np.array_equal(new._bias_m, old._bias_m) and np.array_equal(new._bias_t_s, old._bias_t_s, equal_nan=True)
     assert np.array_equal(new.transmitted, old.transmitted) and new.transmitted.sum() > 0
+
+
+@pytest.mark.parametrize("origin", [(35.0, 139.0), (29.3, -94.8), (33.7, -118.2), (-33.9, 18.4), (62.0, 5.0), (0.0, 0.0)])
+def test_compiled_point_conversion_is_the_frames(origin) -> None:
+    """The AIS reports' compiled lon/lat (ais_kernels.lonlat_point) equals LocalFrame.to_lonlat_point bit for bit,
+    near the origin and 40 km out (libm's functions and pow in both)."""
+    from pytest_mass.sensors.ais import _lonlat_point_fn
+
+    frame = LocalFrame(*origin)
+    point = _lonlat_point_fn(frame)
+    g = np.random.default_rng(int(abs(origin[0]) * 10 + abs(origin[1])))
+    pts = g.normal(0.0, 1.0, (20000, 2)) * g.choice([1.0, 100.0, 5000.0, 40000.0], (20000, 1))
+    got = [point(e, n) for e, n in pts.tolist()]
+    ref = [frame.to_lonlat_point(e, n) for e, n in pts.tolist()]
+    assert [(a.hex(), b.hex()) for a, b in got] == [(a.hex(), b.hex()) for a, b in ref]

@@ -33,7 +33,7 @@ from pyais import decode as _pyais_decode
 from pyais import encode_dict as _pyais_encode
 
 from pytest_mass.interfaces import AisReport, wrap_angle
-from pytest_mass.sensors.ais_kernels import decay_args, fixes, schedule
+from pytest_mass.sensors.ais_kernels import fixes, lonlat_point, schedule
 from pytest_mass.world.geo import LocalFrame
 
 KN_MPS = 1852.0 / 3600.0  # one knot in m/s
@@ -163,8 +163,13 @@ def quantise_rot_deg_min(rot_deg_min: np.ndarray | float) -> np.ndarray:
 
 def _lonlat_point_fn(geo: LocalFrame | LonLatFn) -> Callable[[float, float], tuple[float, float]]:
     """One point's (lon_deg, lat_deg): the frame's scalar path, or the user's array callable on one point."""
-    if isinstance(geo, LocalFrame):
-        return geo.to_lonlat_point
+    if isinstance(geo, LocalFrame):  # LocalFrame.to_lonlat_point, compiled (bit-identical; the frame's constants)
+        y0_m, lon0_rad = geo._y0_m, geo._lon0_rad
+
+        def frame_point(east_m: float, north_m: float) -> tuple[float, float]:
+            return lonlat_point(float(east_m), float(north_m) + y0_m, lon0_rad, 2.0)
+
+        return frame_point
 
     def point(east_m: float, north_m: float) -> tuple[float, float]:
         lon, lat = geo(np.array([east_m]), np.array([north_m]))
@@ -273,16 +278,18 @@ class AisSimulator:
             if first.any():
                 self._last_s[first] = t - self._rng.uniform(0.0, 1.0, size=int(first.sum())) * interval[first]
                 self._next_s[first] = self._last_s[first] + interval[first]
-        due, self._earliest_s = schedule(t, speeds, yaw_rates, self._class_a, self._enabled, self._anchored,
-                                         self.params.turn_threshold_deg_min, self._last_s, self._next_s,
-                                         self._interval_s, self.params.schedule_check_s)
+        due, self._earliest_s, decay = schedule(t, speeds, yaw_rates, self._class_a, self._enabled, self._anchored,
+                                                self.params.turn_threshold_deg_min, self._last_s, self._next_s,
+                                                self._interval_s, self.params.schedule_check_s, self._bias_t_s,
+                                                self.params.gnss_bias_tau_s, self.transmitted)
         if due.size:
-            self._transmit(t, due, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s, own_position_m,
+            self._transmit(t, due, decay, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s, own_position_m,
                            courses_rad)
 
-    def _transmit(self, t: float, due: np.ndarray, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s,
-                  own_position_m, courses_rad) -> None:
-        """The due targets' fixes and transmissions; the heard ones join the pending reports.
+    def _transmit(self, t: float, due: np.ndarray, decay_args: np.ndarray, positions_m, headings_rad, speeds_mps,
+                  yaw_rates_rad_s, own_position_m, courses_rad) -> None:
+        """The due targets' fixes and transmissions (``decay_args``: their exponents -dt / tau of the GNSS-bias
+        decay, from the schedule kernel, which counted the transmissions); the heard ones join the pending reports.
 
         Per target: the GNSS bias ``b = a b + sqrt(1 - a^2) w`` with ``a = exp(-dt / tau)``, the antenna
         position ``p + f_fwd [sin h, cos h] + f_stbd [cos h, -sin h] + b + noise``, the GNSS velocity
@@ -296,7 +303,7 @@ class AisSimulator:
         p, rng, n = self.params, self._rng, due.size
         z = rng.standard_normal(7 * n)
         u = rng.random(2 * n)
-        decay = np.exp(decay_args(due, self._bias_t_s, t, p.gnss_bias_tau_s, self.transmitted))
+        decay = np.exp(decay_args)
         hdgs = np.asarray(headings_rad, dtype=float)
         fx, heard = fixes(due, decay, z, u, self._bias_m, self._bias_t_s, t, hdgs,
                           hdgs if courses_rad is None else np.asarray(courses_rad, dtype=float),
