@@ -34,9 +34,9 @@ from scipy.optimize import linear_sum_assignment
 
 from pytest_mass.interfaces import AisReport, RadarDetections, TrackReport
 
-from .fusion import Track, Tracker, gate_screen
+from .fusion import Track, Tracker
 from .kalman import cv_matrices, cv_matrices_many, update_many
-from .scan_kernels import dead_reckon, is_matching
+from .scan_kernels import ais_pairs, dead_reckon, is_matching
 
 KN_MPS = 1852.0 / 3600.0
 _H_FULL = np.eye(4)
@@ -234,16 +234,16 @@ class AisFusion:
         if not targets or not radar:
             return {}
         big = 1e9
-        xr = np.array([trk.x for trk in radar]).reshape(-1, 4)  # (R, 4)
-        Pr = np.array([trk.P for trk in radar]).reshape(-1, 4, 4)
-        y = xa[:, None, :] - xr[None, :, :]  # (A, R, 4)
-        # d2 >= |y|^2 / lambda_max(S) >= |y|^2 / trace(S), S = P_a + P_r: a pair with |y|^2 > 2 gate trace(S) is
-        # outside the gate whatever its d2, so only the others are solved (dense traffic: most pairs are far apart)
+        xr = np.array([trk.x for trk in radar], float).reshape(-1, 4)  # (R, 4)
+        Pr = np.array([trk.P for trk in radar], float).reshape(-1, 4, 4)
+        # y = x_a - x_r; d2 >= |y|^2 / lambda_max(S) >= |y|^2 / trace(S), S = P_a + P_r: a pair with |y|^2 > 2 gate
+        # trace(S) is outside the gate whatever its d2, so only the others are solved (dense traffic: most pairs are
+        # far apart); the screen (gate_screen) and the candidates' y and S in one kernel
         gate = self.config.gate_chi2
-        ia, ir = gate_screen(y, np.trace(Pa, axis1=1, axis2=2), np.trace(Pr, axis1=1, axis2=2), 2.0 * gate)
-        d2 = np.full(y.shape[:2], np.inf)
+        ia, ir, ys, Ss = ais_pairs(np.ascontiguousarray(xa, float), np.ascontiguousarray(Pa, float), xr, Pr, 2.0 * gate)
+        d2 = np.full((len(xa), len(xr)), np.inf)
         if len(ia):
-            ys, Ss = y[ia, ir][None], (Pa[ia] + Pr[ir])[None]  # (1, M, 4) and (1, M, 4, 4): the former layout per pair
+            ys, Ss = ys[None], Ss[None]  # (1, M, 4) and (1, M, 4, 4): the former layout per pair
             try:
                 # d2 = y' S^-1 y for every candidate pair
                 d2[ia, ir] = np.einsum("arj,arj->ar", ys, np.linalg.solve(Ss, ys[..., None])[..., 0])[0]

@@ -144,7 +144,8 @@ def polar_to_enu(range_m: np.ndarray, bearing_abs_rad: np.ndarray, sigma_range_m
 def gate_screen(y: np.ndarray, tr_a: np.ndarray, tr_b: np.ndarray, bound: float) -> tuple[np.ndarray, np.ndarray]:
     """Index pairs (a, b) of the innovations ``y`` (A, B, k) with ``|y|^2 <= bound (tr_a[a] + tr_b[b])`` (or NaN):
     a pre-test of the Mahalanobis gate, as ``y' S^-1 y >= |y|^2 / trace(S)`` for a covariance ``S`` of trace
-    ``tr_a + tr_b``. Used by the tracker (2-D positions) and the AIS fusion (4-D states)."""
+    ``tr_a + tr_b``. Used by the tracker's revival (2-D positions); the association's and the AIS fusion's (4-D
+    states) compiled forms are ``scan_kernels.gate_pairs`` and ``ais_pairs``."""
     yy = y[..., 0] * y[..., 0]
     for k in range(1, y.shape[-1]):
         yy = yy + y[..., k] * y[..., k]

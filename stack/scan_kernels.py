@@ -405,3 +405,37 @@ def hit_llr(ln_pd, ln_2pi, d2, det, beta, amp, i, j):  # pragma: no cover - jit
         a, b = i[k], j[k]
         out[k] = ln_pd - math.log(beta[b]) - ln_2pi - 0.5 * math.log(det[a, b]) - 0.5 * d2[a, b] + amp[b]
     return out
+
+
+@njit(cache=True)
+def ais_pairs(xa, Pa, xr, Pr, bound):  # pragma: no cover - jit
+    """The AIS-radar pairs that can gate (``fusion.gate_screen`` of y = x_a - x_r against ``bound`` times
+    trace(P_a) + trace(P_r), NumPy's trace summing the diagonal in order), row-major, with their y (M, 4) and
+    S = P_a + P_r (M, 4, 4): the former ``AisFusion._associate`` arrays before the solve."""
+    A, Rn = xa.shape[0], xr.shape[0]
+    n_max = A * Rn
+    ia = np.empty(n_max, np.int64)
+    ir = np.empty(n_max, np.int64)
+    tr_r = np.empty(Rn)
+    for r in range(Rn):
+        tr_r[r] = ((Pr[r, 0, 0] + Pr[r, 1, 1]) + Pr[r, 2, 2]) + Pr[r, 3, 3]
+    n = 0
+    for a in range(A):
+        tr_a = ((Pa[a, 0, 0] + Pa[a, 1, 1]) + Pa[a, 2, 2]) + Pa[a, 3, 3]
+        for r in range(Rn):
+            yy = 0.0
+            for k in range(4):
+                y = xa[a, k] - xr[r, k]
+                yy = y * y if k == 0 else yy + y * y
+            if not yy > bound * (tr_a + tr_r[r]):
+                ia[n], ir[n] = a, r
+                n += 1
+    ys = np.empty((n, 4))
+    Ss = np.empty((n, 4, 4))
+    for m in range(n):
+        a, r = ia[m], ir[m]
+        for k in range(4):
+            ys[m, k] = xa[a, k] - xr[r, k]
+            for j in range(4):
+                Ss[m, k, j] = Pa[a, k, j] + Pr[r, k, j]
+    return ia[:n], ir[:n], ys, Ss

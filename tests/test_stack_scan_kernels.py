@@ -312,3 +312,25 @@ def test_hit_llr_equals_the_tracker_formula() -> None:
     want = [trk._hit_llr(float(d2[a, b]), float(det[a, b]), float(beta[b]), float(amp[b]))
             for a, b in zip(i, j, strict=True)]
     assert _same(hit_llr(math.log(trk.config.p_detect), _LN_2PI, d2, det, beta, amp, i, j), np.array(want))
+
+
+@pytest.mark.parametrize("n_a, n_r", [(1, 1), (3, 3), (30, 28), (100, 97), (4, 0)])
+def test_ais_pairs_equal_the_screen_and_its_arrays(n_a: int, n_r: int) -> None:
+    from pytest_mass_baseline.scan_kernels import ais_pairs
+
+    rng = np.random.default_rng(900 + n_a + n_r)
+    gate = 18.47
+    xr = np.column_stack((rng.uniform(-9e3, 9e3, (n_r, 2)), rng.normal(size=(n_r, 2)) * 5.0))
+    xa = np.vstack((xr[: min(n_a, n_r)] + rng.normal(size=(min(n_a, n_r), 4)) * (15.0, 15.0, 0.4, 0.4),
+                    np.column_stack((rng.uniform(-9e3, 9e3, (max(n_a - n_r, 0), 2)),
+                                     rng.normal(size=(max(n_a - n_r, 0), 2))))))
+    A = rng.normal(size=(n_a, 4, 4)) * 8.0
+    Pa = A @ A.swapaxes(1, 2)
+    B = rng.normal(size=(n_r, 4, 4)) * rng.uniform(1.0, 60.0, (n_r, 1, 1))
+    Pr = B @ B.swapaxes(1, 2)
+    # the former form (AisFusion._associate before the kernel)
+    y = xa[:, None, :] - xr[None, :, :]
+    ia, ir = gate_screen(y, np.trace(Pa, axis1=1, axis2=2), np.trace(Pr, axis1=1, axis2=2), 2.0 * gate)
+    got = ais_pairs(xa, Pa, xr.reshape(-1, 4), Pr.reshape(-1, 4, 4), 2.0 * gate)
+    for g, w in zip(got, (ia.astype(np.int64), ir.astype(np.int64), y[ia, ir], Pa[ia] + Pr[ir]), strict=True):
+        assert _same(g, w)
