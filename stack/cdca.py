@@ -64,7 +64,15 @@ import numpy as np
 from pytest_mass.interfaces import OccupancyGrid, wrap_angle
 
 from .awareness import closes_ahead
-from .velocity_obstacles import obstacle_terms, resolve_kernel, swept_path, vo_min_distance
+from .velocity_obstacles import (
+    candidate_costs,
+    candidate_delay,
+    candidate_grid,
+    obstacle_terms,
+    resolve_kernel,
+    swept_path,
+    vo_min_distance,
+)
 
 GIVE_WAY = ("head_on", "crossing_give_way")
 
@@ -225,10 +233,8 @@ class VelocityObstacleCDCA:
         obs = [o for o in obstacles
                if math.hypot(o.position_m[0] - own_m[0], o.position_m[1] - own_m[1]) < cfg.max_range_m]
         overtaking = any(o.active and o.encounter == "overtaking" for o in obs)
-        dchi, speed, course, v_cand = self._candidates(route_course_rad, route_speed_mps, max_speed_mps, overtaking)
-        if goal_m is not None:
-            horizon = self._goal_horizon(own_m, goal_m, goal_radius_m, course, speed, horizon)
-        cost = self._route_cost(dchi, speed, course, route_speed_mps)
+        dchi, speed, course, v_cand, horizon, cost = self._grid(own_m, route_course_rad, route_speed_mps, max_speed_mps,
+                                                                overtaking, goal_m, goal_radius_m, horizon)
         if obs:
             violation, free = self._obstacle_cost(cost, obs, own_m, dchi, speed, course, v_cand, horizon,
                                                   own_vel_mps, route_point_m, route_speed_mps)
@@ -245,6 +251,24 @@ class VelocityObstacleCDCA:
         self.prev_speed_mps = float(speed[idx])
         follow = bool(route_feasible and self.grid is not None and route_cand[idx])
         return Decision(float(course[idx]), float(speed[idx]), bool(free[idx]), bool(static_ok[idx]), follow)
+
+    def _grid(self, own_m: tuple[float, float], route_course_rad: float, route_speed_mps: float, max_speed_mps: float,
+              overtaking: bool, goal_m: tuple[float, float] | None, goal_radius_m: float, horizon: float
+              ) -> tuple[np.ndarray, ...]:
+        """:meth:`_candidates`, :meth:`_goal_horizon` (with ``goal_m``) and :meth:`_route_cost` in two kernels around
+        NumPy's sin and cos (the same numbers): dchi, speed, course, v_cand, the horizon, the route cost."""
+        cfg = self.config
+        factors = (cfg.overtake_speed_factor, *cfg.speed_factors) if overtaking else cfg.speed_factors
+        dchi, speed, course = candidate_grid(self._offsets_rad, np.asarray(factors, float), float(route_speed_mps),
+                                             float(max_speed_mps), float(route_course_rad))
+        ge, gn = (0.0, 0.0) if goal_m is None else (goal_m[0] - own_m[0], goal_m[1] - own_m[1])
+        pc, ps = self.prev_course_rad, self.prev_speed_mps
+        v_cand, h, cost = candidate_costs(dchi, speed, course, np.sin(course), np.cos(course), goal_m is not None,
+                                          float(ge), float(gn), float(goal_radius_m), float(horizon),
+                                          float(route_speed_mps), float(max(route_speed_mps, 0.1)), cfg.w_course,
+                                          cfg.w_speed, pc is not None, 0.0 if pc is None else float(pc), cfg.w_hyst,
+                                          ps is not None, 0.0 if ps is None else float(ps), cfg.w_hyst_speed)
+        return dchi, speed, course, v_cand, (horizon if goal_m is None else h), cost
 
     def _candidates(self, route_course_rad: float, route_speed_mps: float, max_speed_mps: float = math.inf,
                     overtaking: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -297,19 +321,20 @@ class VelocityObstacleCDCA:
         lies outside every VO.
         """
         cfg = self.config
-        p_rel = np.array([(o.position_m[0] - own_m[0], o.position_m[1] - own_m[1]) for o in obs])
-        v_t = np.array([o.velocity_mps for o in obs])
-        base = np.array([cfg.d_vo_m * (cfg.overtaking_factor if o.encounter == "overtaking" else 1.0)
-                         for o in obs])
+        # per obstacle: relative position, velocity, VO radius before inflation, sigma (one pass over the list)
+        rows = np.array([(o.position_m[0] - own_m[0], o.position_m[1] - own_m[1], *o.velocity_mps,
+                          cfg.d_vo_m * (cfg.overtaking_factor if o.encounter == "overtaking" else 1.0), o.sigma_pos_m)
+                         for o in obs], float).reshape(-1, 6)
+        p_rel, v_t = rows[:, :2], rows[:, 2:4]
         # R = d_vo + k_sigma sigma_pos
-        radius = base + cfg.k_sigma * np.array([o.sigma_pos_m for o in obs])
+        radius = rows[:, 4] + cfg.k_sigma * rows[:, 5]
         if own_vel_mps is not None:
             v_now = np.asarray(own_vel_mps, float)
             chi_now = math.atan2(v_now[0], v_now[1])
             u_now = max(float(np.hypot(*v_now)), 0.5)
             # delay = max(t0 + |dchi| / (2 r_max), T_u |U - U_now| / U_now)
-            delay = np.maximum(cfg.delay_base_s + np.abs(wrap_angle(course - chi_now)) / (2.0 * cfg.turn_rate_rps),
-                               cfg.speed_time_constant_s * np.abs(speed - u_now) / u_now)
+            delay = candidate_delay(course, speed, chi_now, u_now, cfg.delay_base_s, 2.0 * cfg.turn_rate_rps,
+                                    cfg.speed_time_constant_s)
         else:
             v_now, delay = None, None
         # when every candidate violates some VO (e.g. a threat already inside R), rank them by

@@ -205,3 +205,75 @@ def resolve_kernel(p_rel, v_t, r2_release, v_cand, rp_e, rp_n, speed, horizon, t
                 out[c] = t
                 break
     return out
+
+
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True)
+def candidate_grid(offs, factors, route_speed, max_speed, route_course):  # pragma: no cover - jit
+    """``VelocityObstacleCDCA._candidates`` up to the velocities: dchi (``np.repeat`` of the offsets), speed
+    (``np.tile`` of ``np.minimum(route_speed * factors, max_speed)``) and course (``wrap_angle(chi + dchi, 0)``, the
+    array form: no fix of a result at 2 pi)."""
+    S, n_off = factors.shape[0], offs.shape[0]
+    spd = np.empty(S)
+    for s in range(S):
+        a = route_speed * factors[s]
+        spd[s] = a if (a < max_speed or a != a) else max_speed  # np.minimum (NaN propagates)
+    dchi = np.empty(n_off * S)
+    speed = np.empty(n_off * S)
+    course = np.empty(n_off * S)
+    for i in range(n_off):
+        for s in range(S):
+            k = i * S + s
+            dchi[k] = offs[i]
+            speed[k] = spd[s]
+            course[k] = ((route_course + offs[i]) - 0.0) % _TWO_PI + 0.0
+    return dchi, speed, course
+
+
+@njit(cache=True)
+def candidate_costs(dchi, speed, course, sn, cs, has_goal, ge, gn, goal_radius, horizon, route_speed, m_speed,
+                    w_course, w_speed, has_pc, prev_course, w_hyst, has_ps, prev_speed,
+                    w_hyst_speed):  # pragma: no cover - jit
+    """Per candidate, from NumPy's sin and cos of its course: the velocity (``_candidates``), the horizon
+    (``_goal_horizon``: the arrival time where the course line passes the goal) and the route cost
+    (``_route_cost``: deviation and hysteresis; ``m_speed`` = max(route speed, 0.1))."""
+    C = dchi.shape[0]
+    v = np.empty((C, 2))
+    h = np.empty(C)
+    cost = np.empty(C)
+    for k in range(C):
+        u, s, c = speed[k], sn[k], cs[k]
+        v[k, 0] = u * s
+        v[k, 1] = u * c
+        h[k] = horizon
+        if has_goal:
+            along = ge * s + gn * c
+            cross = abs(ge * c - gn * s)
+            if along > 0.0 and cross <= goal_radius:
+                q = along / (u if (u >= 0.1 or u != u) else 0.1)  # np.maximum(speed, 0.1)
+                h[k] = horizon if (horizon < q or horizon != horizon) else q  # np.minimum (NaN propagates)
+        d = dchi[k]
+        r = (route_speed - u) / m_speed
+        j = w_course * (d * d) + w_speed * (r * r)
+        if has_pc:
+            w = (course[k] - prev_course - (-math.pi)) % _TWO_PI + (-math.pi)  # wrap_angle, the array form
+            j = j + w_hyst * (w * w)
+        if has_ps:
+            p = (u - prev_speed) / m_speed
+            j = j + w_hyst_speed * (p * p)
+        cost[k] = j
+    return v, h, cost
+
+
+@njit(cache=True)
+def candidate_delay(course, speed, chi_now, u_now, base_s, two_rate, t_speed):  # pragma: no cover - jit
+    """The manoeuvre delay of each candidate, ``np.maximum(t0 + |wrap(chi - chi_now)| / (2 r), T_u |U - U_now| /
+    U_now)`` of ``VelocityObstacleCDCA._obstacle_cost`` (``wrap_angle``'s array form)."""
+    out = np.empty(course.shape[0])
+    for k in range(course.shape[0]):
+        a = base_s + abs((course[k] - chi_now - (-math.pi)) % _TWO_PI + (-math.pi)) / two_rate
+        b = t_speed * abs(speed[k] - u_now) / u_now
+        out[k] = a if (a >= b or a != a) else b  # np.maximum (NaN propagates)
+    return out

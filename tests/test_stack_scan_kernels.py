@@ -334,3 +334,48 @@ def test_ais_pairs_equal_the_screen_and_its_arrays(n_a: int, n_r: int) -> None:
     got = ais_pairs(xa, Pa, xr.reshape(-1, 4), Pr.reshape(-1, 4, 4), 2.0 * gate)
     for g, w in zip(got, (ia.astype(np.int64), ir.astype(np.int64), y[ia, ir], Pa[ia] + Pr[ir]), strict=True):
         assert _same(g, w)
+
+
+@pytest.mark.parametrize("case", range(8))
+def test_cdca_grid_equals_candidates_goal_horizon_and_route_cost(case: int) -> None:
+    from pytest_mass_baseline.cdca import VelocityObstacleCDCA
+
+    rng = np.random.default_rng(40 + case)
+    cdca = VelocityObstacleCDCA()
+    route_course = [0.0, 2.0 * math.pi - 1e-12, math.pi, 1.234][case % 4]
+    route_speed = [10.0, 0.05, 7.3][case % 3]
+    max_speed = [math.inf, 4.5][case % 2]
+    overtaking = case % 3 == 1
+    if case >= 2:  # a previous decision (hysteresis), once exactly opposite the route course
+        cdca.prev_course_rad = route_course + math.pi if case == 4 else float(rng.uniform(0.0, 2.0 * math.pi))
+        cdca.prev_speed_mps = float(rng.uniform(3.0, 11.0))
+    own = (float(rng.normal() * 1e3), float(rng.normal() * 1e3))
+    goal = None if case == 5 else (own[0] + 900.0 * math.sin(route_course), own[1] + 900.0 * math.cos(route_course))
+    horizon = 900.0
+    # the former calls in decide
+    dchi, speed, course, v_cand = cdca._candidates(route_course, route_speed, max_speed, overtaking)
+    h = horizon if goal is None else cdca._goal_horizon(own, goal, 200.0, course, speed, horizon)
+    cost = cdca._route_cost(dchi, speed, course, route_speed)
+    got = cdca._grid(own, route_course, route_speed, max_speed, overtaking, goal, 200.0, horizon)
+    for g, w in zip(got, (dchi, speed, course, v_cand, h, cost), strict=True):
+        assert _same(np.asarray(g), np.asarray(w))
+    if goal is not None and route_speed > 1.0:  # some candidate is judged up to its arrival
+        assert (np.asarray(h) < horizon).any()
+
+
+def test_candidate_delay_and_obstacle_rows_equal_the_former_arrays() -> None:
+    from pytest_mass_baseline.cdca import CDCAConfig, VelocityObstacleCDCA
+    from pytest_mass_baseline.velocity_obstacles import candidate_delay
+
+    cfg = CDCAConfig()
+    cdca = VelocityObstacleCDCA(cfg)
+    for chi_route, v_now in ((0.3, (2.0, 9.5)), (math.pi, (-0.4, -7.0)), (6.2, (0.0, 0.3))):
+        _, speed, course, _ = cdca._candidates(chi_route, 10.0, overtaking=True)
+        chi_now = math.atan2(*np.asarray(v_now, float))
+        u_now = max(float(np.hypot(*np.asarray(v_now, float))), 0.5)
+        # the former delay of _obstacle_cost
+        want = np.maximum(cfg.delay_base_s + np.abs(wrap_angle(course - chi_now)) / (2.0 * cfg.turn_rate_rps),
+                          cfg.speed_time_constant_s * np.abs(speed - u_now) / u_now)
+        got = candidate_delay(course, speed, chi_now, u_now, cfg.delay_base_s, 2.0 * cfg.turn_rate_rps,
+                              cfg.speed_time_constant_s)
+        assert _same(got, want)
