@@ -34,10 +34,9 @@ from numba import njit
 
 from pytest_mass.sensors import radar_kernels as _radar_kernels_module
 from pytest_mass.sensors.radar_kernels import (
-    HULL_MARGIN_M,
     _maximum,
-    _slab_hit,
     gather,
+    visible_targets,
     window_fit,
 )
 from pytest_mass.world.numba_cache import drop_stale_kernel_cache
@@ -78,33 +77,7 @@ def candidates(own, tp, th, sin_a, cos_a, lengths, beams, min_r, max_r, occlude,
         rel[j, 0] = tp[j, 0] - own[0]
         rel[j, 1] = tp[j, 1] - own[1]
         rng_true[j] = math.hypot(rel[j, 0], rel[j, 1])
-    keep = np.empty(k, np.int64)
-    m = 0
-    for j in range(k):
-        r = rng_true[j]
-        if not (r >= min_r and r <= max_r):
-            continue
-        hit = False
-        if occlude:
-            d0 = tp[j, 0] - own[0]
-            d1 = tp[j, 1] - own[1]
-            for i in range(k):
-                if i == j:
-                    continue
-                rad = (0.5 * (lengths[i] + beams[i]) + HULL_MARGIN_M) * r
-                w0 = rel[i, 0]
-                w1 = rel[i, 1]
-                along = w0 * d0 + w1 * d1
-                if not (abs(w0 * d1 - w1 * d0) <= rad and along >= -rad and along <= r * r + rad):
-                    continue
-                if _slab_hit(d0, d1, own[0] - tp[i, 0], own[1] - tp[i, 1], sin_a[i], cos_a[i],
-                             lengths[i] / 2.0, beams[i] / 2.0):
-                    hit = True
-                    break
-        if not hit:
-            keep[m] = j
-            m += 1
-    idx = keep[:m].copy()
+    idx = visible_targets(own, tp, rel, rng_true, sin_a, cos_a, lengths, beams, min_r, max_r, occlude)
     n_c = sin_a.size - k
     uc = np.empty((n_c, 2))
     for i in range(n_c):
