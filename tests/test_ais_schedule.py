@@ -183,7 +183,7 @@ class _FormerAis(AisSimulator):
 
     def __init__(self, transponders, geo, rng, params=None):
         super().__init__(transponders, geo, rng, params)
-        self._to_lonlat_point = geo.to_lonlat_point  # the frame's own (Python float) conversion, as before
+        self._to_lonlat_point = geo.to_lonlat_point  # the frame's own point conversion
 
     def _schedule(self, t, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s, own_position_m, courses_rad):
         """The schedule (its kernel, tested above; a scratch count and decay) and then the former transmission."""
@@ -236,10 +236,33 @@ def test_transmission_kernel_is_the_former_float_loop(seed: int) -> None:
     assert np.array_equal(new.transmitted, old.transmitted) and new.transmitted.sum() > 0
 
 
+def _tm_inverse_math(x_m: float, y_m: float) -> tuple[float, float]:
+    """The former ``geo._tm_inverse(x, y, math)``: one point in CPython's ``math`` (the oracle of the
+    compiled ``geo.lonlat_point``)."""
+    from pytest_mass.world.geo import _A_M, _BETA, _E
+
+    xi, eta = y_m / _A_M, x_m / _A_M
+    xi_p, eta_p = xi, eta
+    for j, b in enumerate(_BETA, start=1):
+        xi_p = xi_p - b * math.sin(2 * j * xi) * math.cosh(2 * j * eta)
+        eta_p = eta_p - b * math.cos(2 * j * xi) * math.sinh(2 * j * eta)
+    sinh_eta, cos_xi = math.sinh(eta_p), math.cos(xi_p)
+    tau_p = math.sin(xi_p) / math.sqrt(sinh_eta**2 + cos_xi**2)
+    dlon = math.atan2(sinh_eta, cos_xi)
+    tau, e2 = tau_p, _E * _E
+    for _ in range(4):
+        s = math.sqrt(1.0 + tau * tau)
+        sig = math.sinh(_E * math.atanh(_E * tau / s))
+        tau_i = tau * math.sqrt(1.0 + sig * sig) - sig * s
+        dtau = (tau_p - tau_i) / math.sqrt(1.0 + tau_i * tau_i) * (1.0 + (1.0 - e2) * tau * tau) / ((1.0 - e2) * s)
+        tau = tau + dtau
+    return math.atan(tau), dlon
+
+
 @pytest.mark.parametrize("origin", [(35.0, 139.0), (29.3, -94.8), (33.7, -118.2), (-33.9, 18.4), (62.0, 5.0), (0.0, 0.0)])
-def test_compiled_point_conversion_is_the_frames(origin) -> None:
-    """The AIS reports' compiled lon/lat (ais_kernels.lonlat_point) equals LocalFrame.to_lonlat_point bit for bit,
-    near the origin and 40 km out (libm's functions and pow in both)."""
+def test_compiled_point_conversion_is_the_math_form(origin) -> None:
+    """The frame's compiled one-point lon/lat (geo.lonlat_point, which the AIS reports use) equals the former
+    ``math`` form bit for bit, near the origin and 40 km out (libm's functions and pow in both)."""
     from pytest_mass.sensors.ais import _lonlat_point_fn
 
     frame = LocalFrame(*origin)
@@ -247,5 +270,8 @@ def test_compiled_point_conversion_is_the_frames(origin) -> None:
     g = np.random.default_rng(int(abs(origin[0]) * 10 + abs(origin[1])))
     pts = g.normal(0.0, 1.0, (20000, 2)) * g.choice([1.0, 100.0, 5000.0, 40000.0], (20000, 1))
     got = [point(e, n) for e, n in pts.tolist()]
-    ref = [frame.to_lonlat_point(e, n) for e, n in pts.tolist()]
+    ref = []
+    for e, n in pts.tolist():
+        lat, dlon = _tm_inverse_math(e, n + frame._y0_m)
+        ref.append((math.degrees(dlon + frame._lon0_rad), math.degrees(lat)))
     assert [(a.hex(), b.hex()) for a, b in got] == [(a.hex(), b.hex()) for a, b in ref]

@@ -33,7 +33,7 @@ from pyais import decode as _pyais_decode
 from pyais import encode_dict as _pyais_encode
 
 from pytest_mass.interfaces import AisReport, wrap_angle
-from pytest_mass.sensors.ais_kernels import fixes, lonlat_point, schedule
+from pytest_mass.sensors.ais_kernels import fixes, schedule
 from pytest_mass.world.geo import LocalFrame
 
 KN_MPS = 1852.0 / 3600.0  # one knot in m/s
@@ -163,13 +163,8 @@ def quantise_rot_deg_min(rot_deg_min: np.ndarray | float) -> np.ndarray:
 
 def _lonlat_point_fn(geo: LocalFrame | LonLatFn) -> Callable[[float, float], tuple[float, float]]:
     """One point's (lon_deg, lat_deg): the frame's scalar path, or the user's array callable on one point."""
-    if isinstance(geo, LocalFrame):  # LocalFrame.to_lonlat_point, compiled (bit-identical; the frame's constants)
-        y0_m, lon0_rad = geo._y0_m, geo._lon0_rad
-
-        def frame_point(east_m: float, north_m: float) -> tuple[float, float]:
-            return lonlat_point(float(east_m), float(north_m) + y0_m, lon0_rad, 2.0)
-
-        return frame_point
+    if isinstance(geo, LocalFrame):  # the frame's compiled point conversion (geo.lonlat_point)
+        return geo.to_lonlat_point
 
     def point(east_m: float, north_m: float) -> tuple[float, float]:
         lon, lat = geo(np.array([east_m]), np.array([north_m]))

@@ -18,14 +18,6 @@ import math
 import numpy as np
 from numba import njit
 
-from pytest_mass.world import geo as _geo_module
-from pytest_mass.world.geo import _A_M, _BETA, _E
-from pytest_mass.world.numba_cache import drop_stale_kernel_cache
-
-# lonlat_point compiles geo's series constants into itself (see numba_cache)
-drop_stale_kernel_cache(__file__, _geo_module.__file__)
-_B1, _B2, _B3, _B4 = _BETA
-
 # ITU-R M.1371-5 Annex 1 Table 1, seconds (the values of pytest_mass.sensors.ais)
 _A_ANCHORED_S = 180.0
 _A_SLOW_S = 10.0
@@ -159,34 +151,3 @@ def fixes(due, decay, z, u, bias, bias_t_s, t, headings, courses, speeds, positi
         out[6, h] = lat_lo + lat_range * u[n + j]
         h += 1
     return out[:, :h].copy(), ids[:h].copy()
-
-
-@njit(cache=True)
-def lonlat_point(x_m, y_m, lon0_rad, two):
-    """(lon_deg, lat_deg) of one point of a :class:`~pytest_mass.world.geo.LocalFrame` at projected (x, y)
-    (``y`` = north + the frame's ``_y0_m``): ``LocalFrame.to_lonlat_point`` (``geo._tm_inverse`` in ``math``
-    arithmetic, Kruger's series and Newton's iterations of Karney 2011), compiled for the AIS reports (a fourth
-    of a report's Python cost). The same libm functions as CPython's ``math``; ``two`` is 2.0 passed at run
-    time, so that ``v ** two`` stays libm's pow as CPython's ``v ** 2`` is (LLVM would fold a constant 2 into
-    ``v * v``, which differs from pow on about 0.1 % of inputs). Tested bit for bit against the frame."""
-    xi = y_m / _A_M
-    eta = x_m / _A_M
-    xi_p, eta_p = xi, eta
-    j = 1
-    for b in (_B1, _B2, _B3, _B4):
-        xi_p = xi_p - b * math.sin(2 * j * xi) * math.cosh(2 * j * eta)
-        eta_p = eta_p - b * math.cos(2 * j * xi) * math.sinh(2 * j * eta)
-        j += 1
-    sinh_eta = math.sinh(eta_p)
-    cos_xi = math.cos(xi_p)
-    tau_p = math.sin(xi_p) / math.sqrt(sinh_eta ** two + cos_xi ** two)
-    dlon = math.atan2(sinh_eta, cos_xi)
-    tau = tau_p
-    e2 = _E * _E
-    for _ in range(4):
-        s = math.sqrt(1.0 + tau * tau)
-        sig = math.sinh(_E * math.atanh(_E * tau / s))
-        tau_i = tau * math.sqrt(1.0 + sig * sig) - sig * s
-        dtau = (tau_p - tau_i) / math.sqrt(1.0 + tau_i * tau_i) * (1.0 + (1.0 - e2) * tau * tau) / ((1.0 - e2) * s)
-        tau = tau + dtau
-    return math.degrees(dlon + lon0_rad), math.degrees(math.atan(tau))

@@ -20,10 +20,9 @@ below what the harness resolves.
 from __future__ import annotations
 
 import math
-import types
-from typing import Any
 
 import numpy as np
+from numba import njit
 
 from pytest_mass.interfaces import wrap_angle
 
@@ -65,37 +64,62 @@ def _tm_forward(lat_rad: np.ndarray, dlon_rad: np.ndarray) -> tuple[np.ndarray, 
     return _A_M * eta, _A_M * xi
 
 
-_NUMPY_MATH = types.SimpleNamespace(sin=np.sin, cos=np.cos, sinh=np.sinh, cosh=np.cosh, sqrt=np.sqrt,
-                                    atan2=np.arctan2, atanh=np.arctanh, atan=np.arctan)
-"""NumPy's functions under ``math``'s names, so one formula serves arrays and single points."""
-
-
-def _tm_inverse(x_m, y_m, m: Any = _NUMPY_MATH):
-    """Inverse of :func:`_tm_forward`: (lat_rad, dlon_rad) from projected (x, y). ``m`` is the maths:
-    NumPy for arrays (the default), or ``math`` for one point in floats (the same series and iterations;
-    about 30x cheaper than NumPy on a single point, equal to it within a few ulp: libm vs NumPy's SIMD
-    ``sinh``/``atan``)."""
+def _tm_inverse(x_m: np.ndarray, y_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of :func:`_tm_forward`: (lat_rad, dlon_rad) from projected (x, y), vectorised."""
     xi = y_m / _A_M
     eta = x_m / _A_M
     xi_p, eta_p = xi, eta
     for j, b in enumerate(_BETA, start=1):
-        xi_p = xi_p - b * m.sin(2 * j * xi) * m.cosh(2 * j * eta)
-        eta_p = eta_p - b * m.cos(2 * j * xi) * m.sinh(2 * j * eta)
-    sinh_eta = m.sinh(eta_p)
-    cos_xi = m.cos(xi_p)
+        xi_p = xi_p - b * np.sin(2 * j * xi) * np.cosh(2 * j * eta)
+        eta_p = eta_p - b * np.cos(2 * j * xi) * np.sinh(2 * j * eta)
+    sinh_eta = np.sinh(eta_p)
+    cos_xi = np.cos(xi_p)
     # tau' = tan(conformal latitude); solve tau from tau' by Newton (Karney 2011 eqs. 19-21).
-    tau_p = m.sin(xi_p) / m.sqrt(sinh_eta**2 + cos_xi**2)
-    dlon = m.atan2(sinh_eta, cos_xi)
+    tau_p = np.sin(xi_p) / np.sqrt(sinh_eta**2 + cos_xi**2)
+    dlon = np.arctan2(sinh_eta, cos_xi)
     tau = tau_p
     e2 = _E * _E
     for _ in range(4):
-        s = m.sqrt(1.0 + tau * tau)
-        sig = m.sinh(_E * m.atanh(_E * tau / s))
-        tau_i = tau * m.sqrt(1.0 + sig * sig) - sig * s
-        dtau = (tau_p - tau_i) / m.sqrt(1.0 + tau_i * tau_i) * (1.0 + (1.0 - e2) * tau * tau) / (
+        s = np.sqrt(1.0 + tau * tau)
+        sig = np.sinh(_E * np.arctanh(_E * tau / s))
+        tau_i = tau * np.sqrt(1.0 + sig * sig) - sig * s
+        dtau = (tau_p - tau_i) / np.sqrt(1.0 + tau_i * tau_i) * (1.0 + (1.0 - e2) * tau * tau) / (
             (1.0 - e2) * s)
         tau = tau + dtau
-    return m.atan(tau), dlon
+    return np.arctan(tau), dlon
+
+
+_B1, _B2, _B3, _B4 = _BETA
+
+
+@njit(cache=True)
+def lonlat_point(x_m, y_m, lon0_rad, two):
+    """(lon_deg, lat_deg) of one projected point (x, y) on the central meridian ``lon0_rad``: :func:`_tm_inverse`
+    compiled for one point in libm arithmetic (CPython's ``math`` functions; per-report callers such as the AIS
+    receiver). ``two`` is 2.0 passed at run time, so that ``v ** two`` stays libm's pow as CPython's ``v ** 2``
+    is (LLVM would fold a constant 2 into ``v * v``, which differs from pow on about 0.1 % of inputs). Within
+    a few ulp of the array version (libm vs NumPy's SIMD ``sinh``/``atan``; PROJ-checked in the tests)."""
+    xi = y_m / _A_M
+    eta = x_m / _A_M
+    xi_p, eta_p = xi, eta
+    j = 1
+    for b in (_B1, _B2, _B3, _B4):
+        xi_p = xi_p - b * math.sin(2 * j * xi) * math.cosh(2 * j * eta)
+        eta_p = eta_p - b * math.cos(2 * j * xi) * math.sinh(2 * j * eta)
+        j += 1
+    sinh_eta = math.sinh(eta_p)
+    cos_xi = math.cos(xi_p)
+    tau_p = math.sin(xi_p) / math.sqrt(sinh_eta ** two + cos_xi ** two)
+    dlon = math.atan2(sinh_eta, cos_xi)
+    tau = tau_p
+    e2 = _E * _E
+    for _ in range(4):
+        s = math.sqrt(1.0 + tau * tau)
+        sig = math.sinh(_E * math.atanh(_E * tau / s))
+        tau_i = tau * math.sqrt(1.0 + sig * sig) - sig * s
+        dtau = (tau_p - tau_i) / math.sqrt(1.0 + tau_i * tau_i) * (1.0 + (1.0 - e2) * tau * tau) / ((1.0 - e2) * s)
+        tau = tau + dtau
+    return math.degrees(dlon + lon0_rad), math.degrees(math.atan(tau))
 
 
 class LocalFrame:
@@ -138,10 +162,9 @@ class LocalFrame:
         return np.degrees(dlon + self._lon0_rad), np.degrees(lat)
 
     def to_lonlat_point(self, east_m: float, north_m: float) -> tuple[float, float]:
-        """(lon_deg, lat_deg) of one local point as floats: :meth:`to_lonlat` in ``math`` arithmetic
-        for per-report callers (AIS); within a few ulp of the array version (PROJ-checked in the tests)."""
-        lat, dlon = _tm_inverse(float(east_m), float(north_m) + self._y0_m, math)
-        return math.degrees(dlon + self._lon0_rad), math.degrees(lat)
+        """(lon_deg, lat_deg) of one local point as floats (:func:`lonlat_point`, compiled, for per-report
+        callers such as the AIS receiver); within a few ulp of :meth:`to_lonlat` (PROJ-checked in the tests)."""
+        return lonlat_point(float(east_m), float(north_m) + self._y0_m, self._lon0_rad, 2.0)
 
     def proj4(self) -> str:
         """The equivalent PROJ string (for rasterio / GDAL reprojection into this frame)."""
