@@ -24,34 +24,18 @@ import math
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 from numba import njit
 
 from pytest_mass import interfaces
-from pytest_mass.interfaces import wrap_angle
 
+from .scan_kernels import drop_stale_cache, py_hypot, wrap
 
-def _drop_stale_cache() -> None:
-    """Delete this module's numba cache files if ``interfaces.py`` is newer: numba keys a cached kernel on its
-    own source only, and these compile in ``interfaces.wrap_angle`` (the harness's ``world/numba_cache.py``
-    does the same for its kernels; the stack may import only the seam). File-system errors are ignored."""
-    try:
-        newest = Path(interfaces.__file__).stat().st_mtime
-        src = Path(__file__).resolve()
-        dirs = [src.parent / "__pycache__"] + ([Path(numba.config.CACHE_DIR)] if numba.config.CACHE_DIR else [])
-        for d in dirs:
-            if d.is_dir():
-                for f in d.rglob(f"{src.stem}.*.nb[ic]"):
-                    if f.stat().st_mtime < newest:
-                        f.unlink(missing_ok=True)
-    except OSError:
-        pass
+# the kernels compile in interfaces.wrap_angle and scan_kernels' hypot
+drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")))
 
-
-_drop_stale_cache()
-
-_wrap = njit(cache=True)(wrap_angle)  # the one angle-wrap helper, compiled (its cache: see _drop_stale_cache)
+_wrap = wrap  # the one angle-wrap helper, compiled (scan_kernels.wrap)
+hypot = py_hypot  # CPython's math.hypot, bit for bit (scan_kernels.py_hypot)
 
 # state X: own-ship filter, autopilot, speed controller, stack (crab, approach, reroute mode), two ILOS
 EAST, NORTH, VE, VN, HDG, YAWR, SPD, T_S, NAV_INIT = range(9)
@@ -68,63 +52,6 @@ SP_KP, SP_KI, SP_MIN, SP_MAX = range(24, 28)
 (GOAL_E, GOAL_N, GOAL_R, APP_DIST, REACH, APP_FAC, CRUISE, STEERAGE, R_MIN, CRAB_TC, CRAB_LIM, DT, CRAB_ON,
  ON_CHART, TWO) = range(28, 43)
 N_MAP, MAP = 43, 44
-
-_DBL_MIN = 2.2250738585072014e-308
-
-
-@njit(cache=True)
-def hypot(x: float, y: float) -> float:
-    """CPython's ``math.hypot(x, y)`` (``vector_norm``), bit for bit."""
-    x, y = abs(x), abs(y)
-    if math.isinf(x) or math.isinf(y):
-        return math.inf
-    if math.isnan(x) or math.isnan(y):
-        return math.nan
-    mx = x if x > y else y
-    if mx == 0.0:
-        return mx
-    _, e = math.frexp(mx)
-    if e < -1023:  # subnormal: CPython scales by DBL_MIN first
-        x, y, mx = x / _DBL_MIN, y / _DBL_MIN, mx / _DBL_MIN
-        _, e = math.frexp(mx)
-        return _DBL_MIN * _norm(x, y, e)
-    return _norm(x, y, e)
-
-
-@njit(cache=True)
-def _norm(x: float, y: float, e: int) -> float:
-    """``vector_norm`` of two non-negative finite numbers whose larger has binary exponent ``e``."""
-    scale = math.ldexp(1.0, -e)
-    csum, frac1, frac2 = 1.0, 0.0, 0.0
-    for v in (x * scale, y * scale):  # lossless scaling
-        hi, lo = _two_prod(v, v)  # lossless squaring
-        s = csum + hi  # lossless sum (|csum| >= |hi|)
-        frac2 += (csum - s) + hi
-        csum = s
-        frac1 += lo
-    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
-    hi, lo = _two_prod(-h, h)
-    s = csum + hi
-    frac2 += (csum - s) + hi
-    csum = s
-    frac1 += lo
-    v = csum - 1.0 + (frac1 + frac2)
-    h += v / (2.0 * h)  # differential correction
-    return h / scale
-
-
-@njit(cache=True)
-def _two_prod(a: float, b: float) -> tuple[float, float]:
-    """``a * b`` and its exact rounding error (Dekker 1971), which is CPython's ``fma(a, b, -a * b)`` here."""
-    p = a * b
-    c = 134217729.0 * a
-    ah = c - (c - a)
-    al = a - ah
-    c = 134217729.0 * b
-    bh = c - (c - b)
-    bl = b - bh
-    return p, ((ah * bh - p) + ah * bl + al * bh) + al * bl
-
 
 @njit(cache=True)
 def _filter(X, P, pe, pn, sog, cog, hdg, yr, spd, t, gnss_ok):  # noqa: ANN001, ANN202 - numba

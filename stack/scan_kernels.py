@@ -15,11 +15,36 @@ differently. ``tests/test_stack_scan_kernels.py`` keeps the former forms as orac
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
+import numba
 import numpy as np
 from numba import njit
 
-_TWO_PI = 2.0 * math.pi
+from pytest_mass import interfaces
+from pytest_mass.interfaces import wrap_angle
+
+
+def drop_stale_cache(module_file: str, *compiled_in_files: str) -> None:
+    """Delete ``module_file``'s numba cache files older than any of ``compiled_in_files``: numba keys a cached
+    kernel on its own source only, and the stack's kernels compile in ``interfaces.wrap_angle`` and each other's
+    helpers (the harness's ``world/numba_cache.py`` does the same for its kernels; the stack may import only the
+    seam). Call at import, before the kernels are compiled or loaded. File-system errors are ignored."""
+    try:
+        newest = max(Path(f).stat().st_mtime for f in compiled_in_files)
+        src = Path(module_file).resolve()
+        dirs = [src.parent / "__pycache__"] + ([Path(numba.config.CACHE_DIR)] if numba.config.CACHE_DIR else [])
+        for d in dirs:
+            if d.is_dir():
+                for f in d.rglob(f"{src.stem}.*.nb[ic]"):
+                    if f.stat().st_mtime < newest:
+                        f.unlink(missing_ok=True)
+    except OSError:
+        pass
+
+
+drop_stale_cache(__file__, interfaces.__file__)
+
 _DBL_MIN = 2.2250738585072014e-308
 _VELTKAMP = 134217729.0  # 2**27 + 1
 
@@ -99,13 +124,8 @@ def py_hypot(a, b):  # pragma: no cover - jit
     return _norm2(x0, x1, mx)
 
 
-@njit(cache=True, inline="always")
-def wrap(a, start):  # pragma: no cover - jit
-    """:func:`pytest_mass.interfaces.wrap_angle` of a float (Python's float modulo)."""
-    w = (a - start) % _TWO_PI + start
-    if w >= start + _TWO_PI:
-        w = start
-    return w
+wrap = njit(cache=True)(wrap_angle)
+"""The one angle-wrap helper (:func:`pytest_mass.interfaces.wrap_angle`), compiled for the stack's kernels."""
 
 
 # ------------------------------------------------------------------------------------------- tracker

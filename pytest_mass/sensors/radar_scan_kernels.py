@@ -38,6 +38,7 @@ from pytest_mass.sensors.radar_kernels import (
     gather,
     visible_targets,
     window_fit,
+    with_clutter,
 )
 from pytest_mass.world.numba_cache import drop_stale_kernel_cache
 
@@ -240,40 +241,12 @@ def finish(t_s, ids, meas, bearings, snr, sin_b, cos_b, own, hist_t, hist_p, his
     n = clutter_r.size
     pos, vel, svel = window_fit(t_s, ids, meas[0], sin_b, cos_b, own, meas[5], hist_t, hist_p, hist_i, depth,
                                 window_s, period_s)
-    cols = np.empty((7, d + n))
-    vel_o = np.empty((d + n, 2))
-    pos_o = np.empty((d + n, 2))
-    idx_o = np.empty(d + n, np.int64)
     positive = True
     for i in range(d):
-        cols[0, i] = meas[0, i]
-        cols[1, i] = bearings[i]
-        cols[2, i] = meas[2, i]
-        cols[3, i] = meas[3, i]
-        cols[4, i] = meas[4, i]
-        cols[5, i] = svel[i]
-        cols[6, i] = snr[i]
         positive = positive and snr[i] > 0.0
-        vel_o[i, 0] = vel[i, 0]
-        vel_o[i, 1] = vel[i, 1]
-        pos_o[i, 0] = pos[i, 0]
-        pos_o[i, 1] = pos[i, 1]
-        idx_o[i] = ids[i]
-    for i in range(n):
-        q = d + i
-        rate = -mv[i] + s_v * z[i]
-        rate = (rate + vu) % (2.0 * vu) - vu
-        cols[0, q] = clutter_r[i]
-        cols[1, q] = bearings[q]
-        cols[2, q] = rate
-        cols[3, q] = s_r
-        cols[4, q] = s_b
-        cols[5, q] = np.nan
-        cols[6, q] = snr_c
+    if n:
         positive = positive and snr_c > 0.0
-        vel_o[q, 0] = np.nan
-        vel_o[q, 1] = np.nan
-        pos_o[q, 0] = own[0] + uc[i, 0] * clutter_r[i]
-        pos_o[q, 1] = own[1] + uc[i, 1] * clutter_r[i]
-        idx_o[q] = -1
+    cols, vel_o, pos_o, idx_o = with_clutter(meas[0], bearings[:d], meas[2], vel, meas[3], meas[4], svel, snr, pos,
+                                             ids, clutter_r, bearings[d:], uc, mv, z, own, s_r, s_b, s_v, snr_c, vu,
+                                             True)
     return cols, vel_o, pos_o, idx_o, positive
