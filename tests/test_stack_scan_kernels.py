@@ -38,13 +38,13 @@ def test_py_hypot_is_cpythons_hypot() -> None:
     got = np.array([py_hypot(x, y) for x, y in zip(a.tolist()[:2000], b.tolist()[:2000], strict=True)])
     want = np.array([math.hypot(x, y) for x, y in zip(a.tolist()[:2000], b.tolist()[:2000], strict=True)])
     assert _same(got, want)
-    # and on the whole sample through a compiled loop (the C library's hypot differs from CPython's on ~0.1 %)
+    # and on the whole sample through a compiled loop (on this machine the C library's hypot, NumPy's and numba's
+    # math.hypot, differs from CPython's on ~0.1 % of it: the reason for py_hypot; not asserted, as that is the platform's)
     from numba import njit
 
     many = njit(lambda a, b: np.array([py_hypot(a[k], b[k]) for k in range(a.shape[0])]))
     want = np.array([math.hypot(x, y) for x, y in zip(a.tolist(), b.tolist(), strict=True)])
     assert _same(many(a, b), want)
-    assert not _same(np.hypot(a, b), want)  # the reason for py_hypot
 
 
 @pytest.mark.parametrize("start", [-math.pi, 0.0])
