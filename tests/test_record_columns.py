@@ -10,8 +10,9 @@ import rerun as rr
 from rerun.chunk import RrdReader
 from rerun.components import LineStrip2DBatch
 
-from pytest_mass.record.columns import strips2d
-from pytest_mass.record.metrics import log_track_series
+from pytest_mass.record.columns import held_rows, strips2d
+from pytest_mass.record.metrics import log_metrics, log_track_series, signed_deg
+from pytest_mass.record.sensors import log_sensors
 from pytest_mass.record.stream import write_stream
 from pytest_mass.testing import synthetic_trace
 
@@ -63,3 +64,66 @@ def test_track_series_as_the_per_track_loop(tmp_path: Path) -> None:
                                                                v[keep].tolist(), strict=True))
     assert len(want) >= 5 and f"/metrics/tcpa_s/{int(trace.trk_id[0])}" not in want
     assert got == want
+
+
+def _rows(path: Path, entity: str, component: str) -> tuple[np.ndarray, list]:
+    """(times in ns, values) of every temporal row of ``entity``'s ``component``."""
+    times: list[int] = []
+    values: list = []
+    for chunk in RrdReader(path).stream().to_chunks():
+        if chunk.is_static or str(chunk.entity_path) != entity:
+            continue
+        rb = chunk.to_record_batch()
+        times += rb.column("sim_time").cast("int64").to_pylist()
+        values += rb.column(component).to_pylist()
+    return np.array(times, np.int64), values
+
+
+def test_metrics_plots_hold_each_series_as_the_trace(tmp_path: Path) -> None:
+    """One entity per plot, one scalar per series in each row: every row is the trace's values at that step
+    (a non-finite sample of one series stays NaN in its row; a row with none finite is left out)."""
+    trace = synthetic_trace(600, 3)
+    des = np.array(trace.desired_heading_rad, np.float64)
+    des[100:120] = np.nan  # a stack that reports no desired heading for a while
+    trace.desired_heading_rad = des
+    sog = np.array(trace.own_sog_mps, np.float64)
+    spd = np.array(trace.desired_speed_mps, np.float64)
+    sog[200:210] = spd[200:210] = np.nan
+    trace.own_sog_mps, trace.desired_speed_mps = sog, spd
+    t = np.asarray(trace.t_s, np.float64)
+    write_stream([rr.FileSink(tmp_path / "m.rrd")], lambda rec: log_metrics(rec, trace, t), application_id="t",
+                 recording_id="m")
+    ns = np.round(t * 1e9).astype(np.int64)
+    times, rows = _rows(tmp_path / "m.rrd", "/metrics/heading", "Scalars:scalars")
+    assert np.array_equal(times, ns)
+    got = np.array(rows, np.float64)
+    assert np.isnan(got[100:120, 1]).all() and np.isfinite(np.delete(got[:, 1], np.s_[100:120])).all()
+    assert np.array_equal(got[:, 0], signed_deg(trace.own_heading_rad))
+    times, rows = _rows(tmp_path / "m.rrd", "/metrics/speed", "Scalars:scalars")
+    assert np.array_equal(times, np.delete(ns, np.s_[200:210]))
+    assert np.array_equal(np.array(rows), np.column_stack([np.delete(sog, np.s_[200:210]), np.delete(spd, np.s_[200:210])]))
+    times, rows = _rows(tmp_path / "m.rrd", "/metrics/distance_m", "Scalars:scalars")
+    want = np.linalg.norm(np.asarray(trace.target_position_m, np.float64) - np.asarray(trace.own_position_m), axis=2).T
+    assert np.array_equal(times, ns) and np.array(rows).shape == (len(t), 3) and np.array_equal(np.array(rows), want)
+
+
+def test_held_rows_keep_each_change_and_show_every_step(tmp_path: Path) -> None:
+    """GNSS fixes held between fixes (and NaN during an outage) are logged once per change; the latest row
+    at or before each step (the viewer's latest-at) is that step's value, for every step."""
+    trace = synthetic_trace(900, 1)
+    fixes = np.asarray(trace.own_position_m, np.float64)[::10]
+    gnss = np.repeat(fixes, 10, axis=0)[: trace.n_steps]
+    gnss[300:420] = np.nan  # an outage
+    gnss[500:503] = gnss[499]  # a fix equal to the one before: nothing changes, nothing logged
+    trace.gnss_position_m = gnss
+    keep = held_rows(gnss)
+    assert keep[0] == 0 and len(keep) < trace.n_steps // 5 and 300 in keep and 420 in keep
+    t = np.asarray(trace.t_s, np.float64)
+    write_stream([rr.FileSink(tmp_path / "g.rrd")], lambda rec: log_sensors(rec, trace, t, 0.5), application_id="t",
+                 recording_id="g")
+    times, rows = _rows(tmp_path / "g.rrd", "/sensors/gnss", "Points2D:positions")
+    assert np.array_equal(times, np.round(t[keep] * 1e9).astype(np.int64))
+    logged = np.array([r[0] if r else [np.nan, np.nan] for r in rows], np.float64)
+    latest = np.searchsorted(times, np.round(t * 1e9).astype(np.int64), side="right") - 1
+    assert np.array_equal(logged[latest], gnss.astype(np.float32), equal_nan=True)  # rerun stores float32 points
+    assert len(held_rows(np.zeros((0, 2)))) == 0

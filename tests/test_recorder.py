@@ -16,6 +16,7 @@ from rerun.chunk import RrdReader
 
 from pytest_mass.interfaces import OccupancyGrid
 from pytest_mass.record import writer
+from pytest_mass.record.columns import held_rows
 from pytest_mass.record.files import (
     merge_recordings,
     read_entity_rows,
@@ -113,7 +114,7 @@ def test_entity_paths_and_row_counts(rrd: Path, trace: Trace) -> None:
         "/scene/seabed": 1,
         "/scene/water": 1,
         "/legend": 2,
-        "/sensors/gnss": n,
+        "/sensors/gnss": len(held_rows(trace.gnss_position_m)),
         "/sensors/radar/detections": _scan_rows(trace.det_t_s[real]),
         "/sensors/radar/clutter": _scan_rows(trace.det_t_s[~real]),
         "/stack/own_ship": n,
@@ -121,14 +122,11 @@ def test_entity_paths_and_row_counts(rrd: Path, trace: Trace) -> None:
         "/stack/plan/global": len(trace.global_paths),
         "/stack/plan/reroute": len(trace.reroutes),
         "/stack/ca/trigger": 1 + int(np.count_nonzero(np.diff(trace.ca_active.astype(int)))),
-        "/metrics/speed/actual_mps": n,
-        "/metrics/speed/desired_mps": n,
-        "/metrics/heading/actual_deg": n,
-        "/metrics/heading/desired_deg": n,
-        "/metrics/rudder/actual_deg": n,
-        "/metrics/rudder/cmd_deg": n,
-        "/metrics/shaft/actual_rpm": n,
-        "/metrics/shaft/cmd_rpm": n,
+        "/metrics/speed": n,
+        "/metrics/heading": n,
+        "/metrics/rudder": n,
+        "/metrics/shaft": n,
+        "/metrics/distance_m": n,
         "/metrics/ukc_m": n,
         "/report/pis": 1,
         "/geo/own_ship": len(hull_rows(t, GEO_PERIOD_S)),
@@ -139,7 +137,6 @@ def test_entity_paths_and_row_counts(rrd: Path, trace: Trace) -> None:
     for tid in trace.target_ids:
         expected[f"/world/targets/{tid}"] = n
         expected[f"/world/targets/{tid}/trajectory"] = 1
-        expected[f"/metrics/distance_m/{tid}"] = n
         expected[f"/geo/targets/{tid}"] = len(hull_rows(t, GEO_PERIOD_S))
     for tid in np.unique(trace.trk_id):
         m = int(np.count_nonzero(trace.trk_id == tid))

@@ -37,6 +37,32 @@ def log_scalars(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: np.
     send(rec, entity, t[keep], rr.Scalars.columns(scalars=v[keep]))
 
 
+def log_series(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: list[np.ndarray], *, names: list[str],
+               colors: list[tuple[int, int, int, int]]) -> None:
+    """Several scalar series of one plot as one entity, one scalar per series in each row (rerun's
+    ``Scalars`` batch: one ``SeriesLines`` name and colour per series), so a plot is one chunk
+    instead of one per series. Rows where no series is finite are left out; a non-finite sample of
+    one series stays in its row as NaN."""
+    v = np.column_stack([np.asarray(x, dtype=np.float64) for x in values])
+    finite = np.isfinite(v)
+    keep = finite.any(axis=1)
+    if not keep.any():
+        return
+    rec.log(entity, rr.SeriesLines(names=names, colors=colors), static=True)
+    send(rec, entity, t[keep], rr.Scalars.columns(scalars=np.where(finite[keep], v[keep], np.nan)))
+
+
+def held_rows(values: np.ndarray) -> np.ndarray:
+    """Indices of the rows of a sample-and-hold series (N, ...) that differ from the row before (the
+    first row always; NaN equals NaN): the viewer shows, at any time, the latest row logged at or
+    before it, so logging only these rows shows exactly what logging every row would."""
+    if len(values) == 0:
+        return np.zeros(0, np.int64)
+    v = np.asarray(values, dtype=np.float64).reshape(len(values), -1)
+    same = (v[1:] == v[:-1]) | (np.isnan(v[1:]) & np.isnan(v[:-1]))
+    return np.r_[0, 1 + np.flatnonzero(~same.all(axis=1))]
+
+
 def log_grouped_points(rec: rr.RecordingStream, entity: str, t: np.ndarray, pos: np.ndarray,
                        **extra: Any) -> None:
     """Points grouped into one row per distinct time (a radar scan)."""

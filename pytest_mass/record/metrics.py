@@ -7,7 +7,7 @@ import numpy as np
 import rerun as rr
 
 from pytest_mass.interfaces import wrap_angle
-from pytest_mass.record.columns import entity_part, log_scalars
+from pytest_mass.record.columns import log_scalars, log_series
 from pytest_mass.record.style import DESIRED_COLOR, OWN_COLOR, TARGET_COLORS, TRACK_COLORS, UKC_COLOR
 from pytest_mass.trace import Trace
 
@@ -18,27 +18,26 @@ def signed_deg(angle_rad: np.ndarray) -> np.ndarray:
 
 
 def log_metrics(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
-    """Every ``/metrics`` series (non-finite samples left out)."""
-    log_scalars(rec, "/metrics/speed/actual_mps", t, trace.own_sog_mps, name="SOG actual [m/s]", color=OWN_COLOR)
-    log_scalars(rec, "/metrics/speed/desired_mps", t, trace.desired_speed_mps, name="desired [m/s]",
-                color=DESIRED_COLOR)
-    log_scalars(rec, "/metrics/heading/actual_deg", t, signed_deg(trace.own_heading_rad),
-                name="heading actual [deg]", color=OWN_COLOR)
-    log_scalars(rec, "/metrics/heading/desired_deg", t, signed_deg(trace.desired_heading_rad), name="desired [deg]",
-                color=DESIRED_COLOR)
-    log_scalars(rec, "/metrics/rudder/actual_deg", t, np.degrees(trace.rudder_rad), name="rudder actual [deg]",
-                color=OWN_COLOR)
-    log_scalars(rec, "/metrics/rudder/cmd_deg", t, np.degrees(trace.rudder_cmd_rad), name="rudder command [deg]",
-                color=DESIRED_COLOR)
-    log_scalars(rec, "/metrics/shaft/actual_rpm", t, trace.shaft_rpm, name="shaft actual [rpm]", color=OWN_COLOR)
-    log_scalars(rec, "/metrics/shaft/cmd_rpm", t, trace.shaft_cmd_rpm, name="shaft command [rpm]",
-                color=DESIRED_COLOR)
+    """Every ``/metrics`` series: one entity per plot, the actual value and the demand as two series of
+    it (``columns.log_series``), the distance to each target as one series each of ``/metrics/distance_m``."""
+    pair = [OWN_COLOR, DESIRED_COLOR]
+    log_series(rec, "/metrics/speed", t, [trace.own_sog_mps, trace.desired_speed_mps],
+               names=["SOG actual [m/s]", "desired [m/s]"], colors=pair)
+    log_series(rec, "/metrics/heading", t, [signed_deg(trace.own_heading_rad), signed_deg(trace.desired_heading_rad)],
+               names=["heading actual [deg]", "desired [deg]"], colors=pair)
+    log_series(rec, "/metrics/rudder", t, [np.degrees(trace.rudder_rad), np.degrees(trace.rudder_cmd_rad)],
+               names=["rudder actual [deg]", "rudder command [deg]"], colors=pair)
+    log_series(rec, "/metrics/shaft", t, [trace.shaft_rpm, trace.shaft_cmd_rpm],
+               names=["shaft actual [rpm]", "shaft command [rpm]"], colors=pair)
     log_scalars(rec, "/metrics/ukc_m", t, trace.ukc_m, name="UKC [m]", color=UKC_COLOR)
     own = np.asarray(trace.own_position_m, np.float64)
-    for k, tid in enumerate(trace.target_ids):
-        d = np.linalg.norm(np.asarray(trace.target_position_m[k], np.float64) - own, axis=1)
-        log_scalars(rec, f"/metrics/distance_m/{entity_part(tid)}", t, d, name=f"{tid} [m]",
-                    color=TARGET_COLORS[k % len(TARGET_COLORS)])
+    ids = list(trace.target_ids)
+    if ids:
+        log_series(rec, "/metrics/distance_m", t,
+                   [np.linalg.norm(np.asarray(trace.target_position_m[k], np.float64) - own, axis=1)
+                    for k in range(len(ids))],
+                   names=[f"{tid} [m]" for tid in ids], colors=[TARGET_COLORS[k % len(TARGET_COLORS)]
+                                                                for k in range(len(ids))])
     log_track_series(rec, trace)
 
 

@@ -5,14 +5,17 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from pytest_mass.record.columns import log_grouped_points, send
+from pytest_mass.record.columns import held_rows, log_grouped_points, send
 from pytest_mass.record.style import CLUTTER_COLOR, GNSS_COLOR, severity_color
 from pytest_mass.trace import Trace
 
 
 def log_sensors(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, severity: float) -> None:
-    """``/sensors/gnss`` (every step) and ``/sensors/radar/{detections,clutter}`` (one row per scan)."""
-    send(rec, "/sensors/gnss", t, rr.Points2D.columns(positions=np.asarray(trace.gnss_position_m, np.float64)))
+    """``/sensors/gnss`` (one row per fix: the trace holds each fix until the next, ``columns.held_rows``)
+    and ``/sensors/radar/{detections,clutter}`` (one row per scan)."""
+    gnss = np.asarray(trace.gnss_position_m, np.float64)
+    fix = held_rows(gnss)
+    send(rec, "/sensors/gnss", t[fix], rr.Points2D.columns(positions=gnss[fix]))
     rec.log("/sensors/gnss", rr.Points2D.from_fields(colors=[GNSS_COLOR], radii=[-1.5]), static=True)
     det_t = np.asarray(trace.det_t_s, np.float64)
     det_pos = np.asarray(trace.det_position_m, np.float64).reshape(-1, 2)
