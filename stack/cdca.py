@@ -64,17 +64,11 @@ import numpy as np
 from pytest_mass.interfaces import OccupancyGrid, wrap_angle
 
 from .awareness import closes_ahead
-from .velocity_obstacles import (
-    candidate_costs,
-    candidate_delay,
-    candidate_grid,
-    obstacle_terms,
-    resolve_kernel,
-    swept_path,
-    vo_min_distance,
-)
+from .cdca_kernels import ENCOUNTER_CODE, N_COLS, decide_core, prepare
+from .velocity_obstacles import candidate_costs, candidate_grid, resolve_kernel, swept_path
 
 GIVE_WAY = ("head_on", "crossing_give_way")
+_NO_DIST, _NO_OK = np.empty(0), np.empty(0, bool)  # no chart: decide_core fills the free distance and static_ok
 
 
 @dataclass(slots=True)
@@ -223,34 +217,74 @@ class VelocityObstacleCDCA:
         ``restricted``: restricted visibility (Rule 19): a forbidden side also holds for candidates
         that would close a threat again (:meth:`_rule_cost`).
 
-        Steps: candidates (:meth:`_candidates`), horizon per candidate (:meth:`_goal_horizon`),
-        route and hysteresis cost (:meth:`_route_cost`), VO violation and risk cost of the
-        obstacles in range (:meth:`_obstacle_cost`), swept path on the chart
-        (:meth:`_static_check`), choice (:meth:`_select`).
+        Steps: the obstacles in range and the candidates (:meth:`_candidates`), the swept path on the chart
+        (:meth:`_static_check`), then in one compiled pass (:mod:`pytest_mass_baseline.cdca_kernels`) the horizon per
+        candidate (:meth:`_goal_horizon`), route and hysteresis cost (:meth:`_route_cost`), VO violation, resolve
+        time, risk and COLREG side costs of the obstacles, the forbidden sides (:meth:`_rule_cost`,
+        :meth:`_overtaking_cost`) and the choice: free of VOs and shoals and on an allowed side; else allowed and
+        free of shoals with a mild VO violation (below ``mild_violation``: Rule 19(d) is kept unless keeping it
+        means a close pass, scored with ``100 violation + w_slow_unsafe U / U_route``); else free of VOs and
+        shoals; else of shoals; else (boxed in) where the water stays free longest, at the lowest speed.
         """
         cfg = self.config
         horizon = cfg.horizon_s if horizon_s is None else min(cfg.horizon_s, horizon_s)
-        obs = [o for o in obstacles
-               if math.hypot(o.position_m[0] - own_m[0], o.position_m[1] - own_m[1]) < cfg.max_range_m]
-        overtaking = any(o.active and o.encounter == "overtaking" for o in obs)
-        dchi, speed, course, v_cand, horizon, cost = self._grid(own_m, route_course_rad, route_speed_mps, max_speed_mps,
-                                                                overtaking, goal_m, goal_radius_m, horizon)
-        if obs:
-            violation, free = self._obstacle_cost(cost, obs, own_m, dchi, speed, course, v_cand, horizon,
-                                                  own_vel_mps, route_point_m, route_speed_mps)
+        rows = self._rows(obstacles)
+        own_e, own_n = float(own_m[0]), float(own_m[1])
+        keep, dchi, speed, course = prepare(rows, own_e, own_n, cfg.max_range_m, self._offsets_rad,
+                                            np.asarray(cfg.speed_factors, float), cfg.overtake_speed_factor,
+                                            float(route_speed_mps), float(max_speed_mps), float(route_course_rad))
+        sn, cs = np.sin(course), np.cos(course)
+        if self.grid is not None:
+            route_cand = np.abs(dchi) < 1e-9
+            free_dist, static_ok = self._static_check(own_m, course, own_vel_mps, route_cand, route_feasible)
         else:
-            violation = np.zeros(len(course))
-            free = np.ones(len(course), bool)
-        forbidden = (self._rule_cost(obs, course, own_m, v_cand if restricted else None)
-                     + (0.0 if restricted else self._overtaking_cost(obs, own_m, v_cand))) > 0.0
-        cost += self.config.w_forbid * forbidden
-        route_cand = np.abs(dchi) < 1e-9
-        free_dist, static_ok = self._static_check(own_m, course, own_vel_mps, route_cand, route_feasible)
-        idx = self._select(cost, violation, free, static_ok, free_dist, speed, route_speed_mps, forbidden)
+            free_dist, static_ok = _NO_DIST, _NO_OK
+        idx, free, ok = decide_core(rows, keep, dchi, speed, course, sn, cs, free_dist, static_ok,
+                                    self._call_scalars(own_m, route_speed_mps, horizon, own_vel_mps, route_point_m,
+                                                       goal_m, goal_radius_m, restricted),
+                                    self._params(), self._resolve_ts)
         self.prev_course_rad = float(course[idx])
         self.prev_speed_mps = float(speed[idx])
-        follow = bool(route_feasible and self.grid is not None and route_cand[idx])
-        return Decision(float(course[idx]), float(speed[idx]), bool(free[idx]), bool(static_ok[idx]), follow)
+        follow = bool(route_feasible and self.grid is not None and abs(dchi[idx]) < 1e-9)
+        return Decision(float(course[idx]), float(speed[idx]), bool(free), bool(ok), follow)
+
+    @staticmethod
+    def _rows(obstacles: list[Obstacle]) -> np.ndarray:
+        """(N, 12) float rows of the obstacles, the columns of :mod:`pytest_mass_baseline.cdca_kernels` (one pass)."""
+        code = ENCOUNTER_CODE
+        return np.array([(*o.position_m, *o.velocity_mps, o.sigma_pos_m, code.get(o.encounter, 0.0), o.active,
+                          o.forbid_side, o.ref_course_rad, o.tcpa_now_s, o.close_quarters, o.min_range_m)
+                         for o in obstacles], float).reshape(-1, N_COLS)
+
+    def _call_scalars(self, own_m: tuple[float, float], route_speed_mps: float, horizon: float,
+                      own_vel_mps: tuple[float, float] | None, route_point_m: tuple[float, float] | None,
+                      goal_m: tuple[float, float] | None, goal_radius_m: float, restricted: bool) -> np.ndarray:
+        """The per-call scalars of :func:`~pytest_mass_baseline.cdca_kernels.decide_core` (its ``Q_*`` slots)."""
+        ge, gn = (0.0, 0.0) if goal_m is None else (goal_m[0] - own_m[0], goal_m[1] - own_m[1])
+        pc, ps = self.prev_course_rad, self.prev_speed_mps
+        if own_vel_mps is not None:
+            v_now = np.asarray(own_vel_mps, float)
+            # delay = max(t0 + |dchi| / (2 r_max), T_u |U - U_now| / U_now), with chi_now, U_now from the own velocity
+            vne, vnn = float(v_now[0]), float(v_now[1])
+            chi_now, u_now = math.atan2(v_now[0], v_now[1]), max(float(np.hypot(*v_now)), 0.5)
+        else:
+            vne = vnn = chi_now = u_now = 0.0
+        rp_e, rp_n = ((0.0, 0.0) if route_point_m is None else
+                      (float(route_point_m[0]) - float(own_m[0]), float(route_point_m[1]) - float(own_m[1])))
+        return np.array((goal_m is not None, ge, gn, goal_radius_m, horizon, route_speed_mps,
+                         max(route_speed_mps, 0.1), pc is not None, 0.0 if pc is None else pc, ps is not None,
+                         0.0 if ps is None else ps, own_m[0], own_m[1], own_vel_mps is not None, vne, vnn, chi_now,
+                         u_now, route_point_m is not None, rp_e, rp_n, restricted, self.grid is not None), float)
+
+    def _params(self) -> np.ndarray:
+        """The configuration's scalars of :func:`~pytest_mass_baseline.cdca_kernels.decide_core` (its ``C_*`` slots)."""
+        c = self.config
+        return np.array((c.d_vo_m, c.overtaking_factor, c.k_sigma, c.comfort_factor, c.side_range_m, c.delay_base_s,
+                         2.0 * c.turn_rate_rps, c.speed_time_constant_s, c.look_ahead_s, c.release_factor,
+                         c.resolve_max_s, c.resolve_time_ref_s, c.w_resolve, c.w_risk, c.w_port, c.w_side, c.w_forbid,
+                         math.radians(c.forbid_margin_deg), c.side_risk_m, c.overtake_clear_m, c.overtake_margin_m,
+                         c.static_horizon_m, c.mild_violation, c.w_slow_unsafe, c.w_course, c.w_speed, c.w_hyst,
+                         c.w_hyst_speed), float)
 
     def _grid(self, own_m: tuple[float, float], route_course_rad: float, route_speed_mps: float, max_speed_mps: float,
               overtaking: bool, goal_m: tuple[float, float] | None, goal_radius_m: float, horizon: float
@@ -309,54 +343,6 @@ class VelocityObstacleCDCA:
         if self.prev_speed_mps is not None:
             cost += cfg.w_hyst_speed * ((speed - self.prev_speed_mps) / max(route_speed_mps, 0.1)) ** 2
         return cost
-
-    def _obstacle_cost(self, cost: np.ndarray, obs: list[Obstacle], own_m: tuple[float, float],
-                       dchi: np.ndarray, speed: np.ndarray, course: np.ndarray, v_cand: np.ndarray,
-                       horizon: float | np.ndarray, own_vel_mps: tuple[float, float] | None,
-                       route_point_m: tuple[float, float] | None, route_speed_mps: float
-                       ) -> tuple[np.ndarray, np.ndarray]:
-        """Add the resolve-time, risk and COLREG side costs to ``cost`` (in place).
-
-        Returns the VO violation of each candidate (now and after the manoeuvre) and whether it
-        lies outside every VO.
-        """
-        cfg = self.config
-        # per obstacle: relative position, velocity, VO radius before inflation, sigma (one pass over the list)
-        rows = np.array([(o.position_m[0] - own_m[0], o.position_m[1] - own_m[1], *o.velocity_mps,
-                          cfg.d_vo_m * (cfg.overtaking_factor if o.encounter == "overtaking" else 1.0), o.sigma_pos_m)
-                         for o in obs], float).reshape(-1, 6)
-        p_rel, v_t = rows[:, :2], rows[:, 2:4]
-        # R = d_vo + k_sigma sigma_pos
-        radius = rows[:, 4] + cfg.k_sigma * rows[:, 5]
-        if own_vel_mps is not None:
-            v_now = np.asarray(own_vel_mps, float)
-            chi_now = math.atan2(v_now[0], v_now[1])
-            u_now = max(float(np.hypot(*v_now)), 0.5)
-            # delay = max(t0 + |dchi| / (2 r_max), T_u |U - U_now| / U_now)
-            delay = candidate_delay(course, speed, chi_now, u_now, cfg.delay_base_s, 2.0 * cfg.turn_rate_rps,
-                                    cfg.speed_time_constant_s)
-        else:
-            v_now, delay = None, None
-        # when every candidate violates some VO (e.g. a threat already inside R), rank them by
-        # the separation they give after the manoeuvre has taken effect (d_look)
-        d_min, m, d_sep = vo_min_distance(p_rel, v_t, v_cand, horizon, v_now, delay, cfg.look_ahead_s)
-        give_way = np.array([o.active and o.encounter in GIVE_WAY for o in obs])
-        violation, free, risk, wrong_side = obstacle_terms(d_min, m, d_sep, radius, cfg.comfort_factor, give_way,
-                                                          cfg.side_range_m)
-        active = np.array([o.active for o in obs])
-        if active.any() and route_point_m is not None:
-            t_res = self._resolve_time(p_rel[active], v_t[active], radius[active], v_cand, own_m,
-                                       route_point_m, route_speed_mps, horizon)
-            cost *= 0.5 + t_res / cfg.resolve_time_ref_s
-            cost += cfg.w_resolve * t_res / cfg.resolve_time_ref_s
-        # risk: sum over the obstacles of clip(1 - (d_min - R) / ((k_comfort - 1) R), 0, 1)
-        cost += cfg.w_risk * risk.sum(axis=1)
-        stand_on_port = np.array([o.active and o.encounter == "crossing_stand_on" for o in obs])
-        if give_way.any() or stand_on_port.any():
-            cost += cfg.w_port * np.clip(-dchi, 0.0, None)
-        if give_way.any():
-            cost += cfg.w_side * wrong_side
-        return violation, free
 
     def _rule_cost(self, obs: list[Obstacle], course: np.ndarray, own_m: tuple[float, float] | None = None,
                    v_cand: np.ndarray | None = None) -> np.ndarray:
@@ -426,34 +412,6 @@ class VelocityObstacleCDCA:
         if route_feasible and self.grid is not None:
             static_ok = static_ok | route_cand
         return free_dist, static_ok
-
-    def _select(self, cost: np.ndarray, violation: np.ndarray, free: np.ndarray, static_ok: np.ndarray,
-                free_dist: np.ndarray, speed: np.ndarray, route_speed_mps: float,
-                forbidden: np.ndarray | None = None) -> int:
-        """Index of the cheapest candidate: free of VOs and shoals and on an allowed side; else allowed
-        and free of shoals with a mild VO violation (below ``mild_violation``: Rule 19(d) is kept
-        unless keeping it means a close pass); else free of VOs and shoals; else of shoals; else the
-        longest free."""
-        cfg = self.config
-        slow = cfg.w_slow_unsafe * speed / max(route_speed_mps, 0.1)
-        allowed = np.ones(len(cost), bool) if forbidden is None else ~forbidden
-        mild = allowed & static_ok & (violation < cfg.mild_violation)
-        if (free & static_ok & allowed).any():
-            pool = free & static_ok & allowed
-            score = cost
-        elif mild.any():
-            pool = mild
-            score = cost + 100.0 * violation + slow
-        elif (free & static_ok).any():
-            pool = free & static_ok
-            score = cost
-        elif static_ok.any():
-            pool = static_ok
-            score = cost + 100.0 * violation + slow
-        else:  # boxed in by shoals: where the water stays free longest, at the lowest speed
-            pool = speed <= speed.min() + 1e-9
-            score = -free_dist + 1e-3 * (cost + 100.0 * violation)
-        return int(np.argmin(np.where(pool, score, np.inf)))
 
     def _resolve_time(self, p_rel: np.ndarray, v_t: np.ndarray, radius: np.ndarray, v_cand: np.ndarray,
                       own_m: tuple[float, float], route_point_m: tuple[float, float], speed_mps: float,
