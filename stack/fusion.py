@@ -25,22 +25,32 @@ Navigation*, ch. 6-7; Blackman & Popoli 1999, *Design and Analysis of Modern Tra
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from pytest_mass.interfaces import RadarDetections, TrackReport
 
-from .kalman import KalmanCV, cv_matrices, predict_many, update_many
-from .scan_kernels import (
-    amplitude_clip,
-    gate_pairs,
-    hit_llr,
-    is_matching,
-    measurements,
-    merge_pairs,
-    pair_mahalanobis,
+from .kalman import KalmanCV, cv_matrices
+from .scan_kernels import amplitude_clip, is_matching, measurements
+from .track_kernels import (
+    F_LLR,
+    F_PEAK,
+    F_T,
+    F_TLOST,
+    I_CONF,
+    I_HIST,
+    I_HITS,
+    I_ID,
+    I_MISSES,
+    I_NHIST,
+    apply_scan,
+    gate_assign,
+    initiation_gate,
+    predict_all,
+    start_tracks,
+    update_detection,
 )
 
 __all__ = ["KalmanCV", "Track", "Tracker", "TrackerConfig", "cv_matrices", "polar_to_enu"]
@@ -80,26 +90,92 @@ class TrackerConfig:
     clutter_density_prior_per_m2: float = 1e-7
 
 
-@dataclass(slots=True)
+class _Stack:
+    """The states of a group of tracks as stacks (one row per track): ``x`` (N, 4), ``P`` (N, 4, 4), the scores and
+    times (N, 4) floats and the counters (N, 6) integers (columns ``track_kernels.F_*`` and ``I_*``). The tracker
+    never writes into the ``x``/``P`` arrays of a stack it has handed out (each scan makes new ones)."""
+
+    __slots__ = ("X", "P", "F", "I")
+
+    def __init__(self, X: np.ndarray, P: np.ndarray, F: np.ndarray, I: np.ndarray) -> None:  # noqa: N803, E741
+        self.X, self.P, self.F, self.I = X, P, F, I  # noqa: E741
+
+
+def _one_stack(track_id: int, x: np.ndarray, P: np.ndarray, t_s: float, llr: float = 0.0,  # noqa: N803
+               llr_peak: float = 0.0, hits: int = 2, misses: int = 0, confirmed: bool = False,
+               t_lost_s: float = math.inf) -> _Stack:
+    return _Stack(np.array(x, float).reshape(1, 4), np.array(P, float).reshape(1, 4, 4),
+                  np.array([[llr, llr_peak, t_s, t_lost_s]], float),
+                  np.array([[track_id, hits, misses, int(confirmed), 3, 2]], np.int64))
+
+
+def _field(block: str, col: int, kind: type) -> property:
+    """A track attribute held in column ``col`` of its stack's float (``F``) or integer (``I``) block."""
+    def get(self: Track):  # noqa: ANN202
+        return kind(getattr(self._st, block)[self._row, col])
+
+    def put(self: Track, value) -> None:  # noqa: ANN001
+        getattr(self._st, block)[self._row, col] = value
+    return property(get, put)
+
+
 class Track:
-    track_id: int
-    kf: KalmanCV
-    t_s: float
-    llr: float = 0.0
-    llr_peak: float = 0.0
-    hits: int = 2
-    misses: int = 0
-    confirmed: bool = False
-    t_lost_s: float = math.inf
-    history: list[bool] = field(default_factory=lambda: [True, True])
+    """One track: a row of the tracker's stacks (``_Stack``), read and written through these attributes.
+
+    ``x``/``P`` are views of the row (read-only by convention, as filter states are); assigning one (the AIS
+    fusion does, ``trk.kf.x = ...``) copies the stack first, so views handed out before keep their values, as a
+    replaced array did. ``kf`` is the track itself (the former ``KalmanCV`` holder). ``history`` is the hit
+    history while tentative (its last 62 entries). ``Track(track_id, kf, t_s, ...)`` makes a track of its own
+    (a one-row stack) from a filter with ``x`` and ``P``."""
+
+    __slots__ = ("track_id", "_st", "_row")
+
+    def __init__(self, track_id: int, kf: KalmanCV, t_s: float, llr: float = 0.0, llr_peak: float = 0.0,
+                 hits: int = 2, misses: int = 0, confirmed: bool = False, t_lost_s: float = math.inf) -> None:
+        self.track_id = track_id
+        self._st = _one_stack(track_id, kf.x, kf.P, t_s, llr, llr_peak, hits, misses, confirmed, t_lost_s)
+        self._row = 0
+
+    @classmethod
+    def _of(cls, track_id: int, st: _Stack, row: int) -> Track:
+        trk = cls.__new__(cls)
+        trk.track_id, trk._st, trk._row = track_id, st, row
+        return trk
+
+    @property
+    def kf(self) -> Track:
+        return self
 
     @property
     def x(self) -> np.ndarray:
-        return self.kf.x
+        return self._st.X[self._row]
+
+    @x.setter
+    def x(self, value: np.ndarray) -> None:
+        self._st.X = self._st.X.copy()
+        self._st.X[self._row] = value
 
     @property
     def P(self) -> np.ndarray:  # noqa: N802 - filter notation
-        return self.kf.P
+        return self._st.P[self._row]
+
+    @P.setter
+    def P(self, value: np.ndarray) -> None:  # noqa: N802
+        self._st.P = self._st.P.copy()
+        self._st.P[self._row] = value
+
+    @property
+    def history(self) -> list[bool]:
+        h, n = (int(v) for v in self._st.I[self._row, [I_HIST, I_NHIST]])
+        return [bool((h >> k) & 1) for k in reversed(range(min(n, 62)))]
+
+    llr = _field("F", F_LLR, float)
+    llr_peak = _field("F", F_PEAK, float)
+    t_s = _field("F", F_T, float)
+    t_lost_s = _field("F", F_TLOST, float)
+    hits = _field("I", I_HITS, int)
+    misses = _field("I", I_MISSES, int)
+    confirmed = _field("I", I_CONF, bool)
 
 
 @dataclass(slots=True)
@@ -200,7 +276,12 @@ class Tracker:
         self._lost: list[Track] = []
         self._lost_t: float | None = None
         self._cv_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        self._stack: tuple[np.ndarray, np.ndarray] | None = None
+        # the tracks' states (self.tracks[k] is row k), and the scan's predicted x and P
+        self._st = _Stack(np.empty((0, 4)), np.empty((0, 4, 4)), np.empty((0, 4)), np.empty((0, 6), np.int64))
+        self._X, self._P = self._st.X, self._st.P
+        self._prm = np.array([math.log(cfg.p_detect), _LN_2PI, cfg.llr_cap, math.log(1.0 - cfg.p_detect),
+                              cfg.llr_confirm, cfg.llr_drop_tentative, cfg.llr_drop_confirmed, cfg.max_pos_sigma_m,
+                              cfg.clutter_forget, (1.001 * cfg.merge_distance_m) ** 2, 2.002**2, cfg.merge_distance_m, 2.0])
 
     # ---------------------------------------------------------------- helpers
     def _cv(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -243,17 +324,9 @@ class Tracker:
 
     def _update_track(self, trk: Track, z: np.ndarray, R: np.ndarray, vel: np.ndarray, v_ok: bool,
                       sig_v: float) -> None:
-        """Kalman update of one track (:meth:`KalmanCV.update`, the Joseph form), with the radar velocity if valid."""
-        if v_ok:
-            # z = [e, n, v_e, v_n], R = blockdiag(R_pos, sigma_v^2 I), H = I
-            zz = np.array([z[0], z[1], vel[0], vel[1]])
-            RR = np.zeros((4, 4))
-            RR[:2, :2] = R
-            RR[2, 2] = RR[3, 3] = sig_v**2
-            trk.kf.update(zz, R=RR, H=_H_FULL)
-        else:
-            # z = [e, n], H = [I 0]
-            trk.kf.update(z, R=R, H=_H_POS)
+        """Kalman update of one track (:meth:`KalmanCV.update`, the Joseph form), with the radar velocity if valid:
+        z = [e, n, v_e, v_n], R = blockdiag(R_pos, sigma_v^2 I), H = I; else z = [e, n], H = [I 0] (one kernel)."""
+        trk.kf.x, trk.kf.P = update_detection(trk.kf.x, trk.kf.P, z, R, vel, v_ok, sig_v**2 if v_ok else 0.0)
 
     # ---------------------------------------------------------------- main entry
     def update(self, scan: RadarDetections, own_e_m: float, own_n_m: float, own_heading_rad: float,
@@ -270,24 +343,18 @@ class Tracker:
             own_n_m -= own_vn_mps * (t_obs_s - t)
         self._predict(t)
         meas = self._measurements(scan, own_e_m, own_n_m, own_heading_rad)
-        hit, used_by_confirmed = self._associate(meas)
-        self._update_clutter_map(meas.range_m, used_by_confirmed)
-        self.tracks = self._merge(self._score_and_delete(hit, t))
-        self._revive(meas, t)
-        self._initiate(meas, t)
+        new = self._score_and_delete(meas, *self._associate(meas), t)
+        revived = self._revive(meas, t)
+        self._assemble(new, revived, self._initiate(meas, t))
 
     def _predict(self, t: float) -> None:
-        """Predict every track to the scan time ``t`` (:meth:`KalmanCV.predict`, all tracks as one stack)."""
+        """Predict every track to the scan time ``t`` (:meth:`KalmanCV.predict`, all tracks in one kernel)."""
+        st = self._st
         if self.t_s is not None and t > self.t_s and self.tracks:
-            F, Q = self._cv(t - self.t_s)
             # x = F x, P = F P F' + Q
-            x, P = predict_many(np.array([trk.kf.x for trk in self.tracks]),
-                                np.array([trk.kf.P for trk in self.tracks]), F, Q)
-            for k, trk in enumerate(self.tracks):
-                trk.kf.x, trk.kf.P = x[k], P[k]
-            self._stack = (x, P)  # the tracks' states as one stack, until the association updates them
+            self._X, self._P = predict_all(st.X, st.P, *self._cv(t - self.t_s))
         else:
-            self._stack = None
+            self._X, self._P = st.X, st.P
         self.t_s = t
 
     def _measurements(self, scan: RadarDetections, own_e_m: float, own_n_m: float,
@@ -315,90 +382,37 @@ class Tracker:
                 amp = amplitude_clip(10.0 ** expo, 10.0 ** (thr / 10.0), s0, -math.log1p(s0), cfg.amplitude_llr_cap)
         return _Measurements(rng_m, z, R, vel, sig_v, v_ok, beta, amp, np.zeros(n_det, bool))
 
-    def _associate(self, meas: _Measurements) -> tuple[np.ndarray, np.ndarray]:
-        """GNN association of the detections to the tracks, and the Kalman update of each pair.
-
-        Marks the used detections in ``meas.assigned``; returns which tracks were hit and which
-        detections a confirmed track explains.
-        """
+    def _associate(self, meas: _Measurements) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """GNN association of the detections to the tracks: the pairs (track rows, detections) and the (T, D)
+        squared Mahalanobis distances and determinants of S they were gated with."""
         cfg = self.config
         n_det = len(meas.range_m)
-        used_by_confirmed = np.zeros(n_det, bool)
         n_trk = len(self.tracks)
-        hit = np.zeros(n_trk, bool)
+        none = np.zeros(0, np.int64)
         if not (n_trk and n_det):
-            return hit, used_by_confirmed
-        if self._stack is not None:
-            X, Pp = self._stack[0][:, :2], self._stack[1][:, :2, :2]
-        else:
-            X = np.array([trk.kf.x[:2] for trk in self.tracks])
-            Pp = np.array([trk.kf.P[:2, :2] for trk in self.tracks])
+            return none, none, np.zeros((n_trk, n_det)), np.ones((n_trk, n_det))
         # y = z - H x (every track i against every detection j), S = H P H' + R and d2 = y' S^-1 y (gate: d2 <=
         # gate_chi2) of the pairs that can gate: d2 >= |y|^2 / trace(S), so a pair with |y|^2 > 2 gate trace(S) is
-        # outside the gate (and keeps d2 = inf: the same assignment); one kernel (gate_screen, _mahalanobis2)
-        d2, det, i, j, d2c, detc = gate_pairs(meas.z, X, Pp, meas.R, 2.0 * cfg.gate_chi2)
+        # outside the gate (and keeps d2 = inf: the same assignment), and whether the GNN keeps exactly the gated
+        # pairs (_separate): one kernel (gate_screen, _mahalanobis2)
+        d2, det, i, j, d2c, detc, sep, g = gate_assign(meas.z, self._X, self._P, meas.R, 2.0 * cfg.gate_chi2,
+                                                       cfg.gate_chi2)
+        if sep:  # the assignment is the gated pairs themselves
+            return i[g], j[g], d2, det
         # cost = d2 + ln|S| inside the gate (GNN on the likelihood), 1e9 outside
-        gated = d2c <= cfg.gate_chi2
-        cc = np.where(gated, d2c + np.log(detc), 1e9)
-        if _separate(d2c, cc, i, j, gated, n_trk, n_det):  # the assignment is the gated pairs themselves
-            pairs = list(zip(i[gated].tolist(), j[gated].tolist(), strict=True))
-        else:
-            cost = np.full((n_trk, n_det), 1e9)
-            cost[i, j] = cc
-            # confirmed tracks pick first; tentative ones may only take what is left
-            bias = np.array([0.0 if trk.confirmed else 1e3 for trk in self.tracks])[:, None]
-            # GNN: linear_sum_assignment on the d2 cost
-            rows, cols = linear_sum_assignment(cost + bias)
-            pairs = [(i, j) for i, j in zip(rows.tolist(), cols.tolist(), strict=True) if not d2[i, j] > cfg.gate_chi2]
-        pi, pj = np.array([p[0] for p in pairs], np.int64), np.array([p[1] for p in pairs], np.int64)
-        # L = min(cap, L + _hit_llr(d2, |S|, beta_j, amp_j)) of each pair (the increments in one kernel)
-        conf = []
-        for i, add in zip(pi.tolist(), hit_llr(math.log(cfg.p_detect), _LN_2PI, d2, det, meas.beta, meas.amp, pi,
-                                               pj).tolist(), strict=True):
-            trk = self.tracks[i]
-            trk.llr = min(cfg.llr_cap, trk.llr + add)
-            conf.append(trk.confirmed)
-        hit[pi] = True
-        meas.assigned[pj] = True
-        used_by_confirmed[pj] = conf
-        self._update_tracks([self.tracks[i] for i, _ in pairs], [j for _, j in pairs], meas,
-                            None if self._stack is None else [i for i, _ in pairs])
-        self._stack = None
-        return hit, used_by_confirmed
-
-    def _update_tracks(self, tracks: list[Track], js: list[int], meas: _Measurements,
-                       rows: list[int] | None = None) -> None:
-        """:meth:`_update_track` of ``tracks[k]`` with detection ``js[k]`` for all k, as two stacks (with and
-        without the radar velocity): the same numbers as one update after the other. ``rows``: the tracks'
-        rows in the predicted stack (their current states), else their states are gathered."""
-        jv = np.asarray(js, np.int64)
-        ok = meas.v_ok[jv] if len(jv) else np.zeros(0, bool)
-        for with_v in (True, False):
-            sel = np.flatnonzero(ok == with_v)
-            if not len(sel):
-                continue
-            trks = [tracks[k] for k in sel.tolist()]
-            j = jv[sel]
-            if rows is None:
-                x, P = np.array([trk.kf.x for trk in trks]), np.array([trk.kf.P for trk in trks])
-            else:
-                r = np.asarray(rows, np.int64)[sel]
-                x, P = self._stack[0][r], self._stack[1][r]
-            if with_v:
-                # z = [e, n, v_e, v_n], R = blockdiag(R_pos, sigma_v^2 I), H = I
-                z = np.concatenate((meas.z[j], meas.vel[j]), axis=1)
-                R = np.zeros((len(j), 4, 4))
-                R[:, :2, :2] = meas.R[j]
-                R[:, 2, 2] = R[:, 3, 3] = [s**2 for s in meas.sig_v[j].tolist()]  # Python's power, as one by one
-                x, P = update_many(x, P, z, R, _H_FULL)
-            else:
-                # z = [e, n], H = [I 0]
-                x, P = update_many(x, P, meas.z[j], meas.R[j], _H_POS)
-            for k, trk in enumerate(trks):
-                trk.kf.x, trk.kf.P = x[k], P[k]
+        cc = np.where(d2c <= cfg.gate_chi2, d2c + np.log(detc), 1e9)
+        cost = np.full((n_trk, n_det), 1e9)
+        cost[i, j] = cc
+        # confirmed tracks pick first; tentative ones may only take what is left
+        bias = np.where(self._st.I[:, I_CONF] != 0, 0.0, 1e3)[:, None]
+        # GNN: linear_sum_assignment on the d2 cost
+        rows, cols = linear_sum_assignment(cost + bias)
+        keep = ~(d2[rows, cols] > cfg.gate_chi2)
+        return rows[keep].astype(np.int64), cols[keep].astype(np.int64), d2, det
 
     def _update_clutter_map(self, rng_m: np.ndarray, used_by_confirmed: np.ndarray) -> None:
-        """Clutter map from the detections no confirmed track explains (exponential forgetting)."""
+        """Clutter map from the detections no confirmed track explains (exponential forgetting): the NumPy form of
+        the map's update in ``track_kernels.apply_scan`` (for the measurement tests)."""
         edges = self._bin_edges  # counts per ring as np.histogram(r, bins=edges) (last ring closed)
         r = rng_m[~used_by_confirmed]
         k = np.searchsorted(edges, r, side="right") - 1
@@ -408,47 +422,58 @@ class Tracker:
         # c = (1 - a) c + a n
         self._clutter_count = (1.0 - a) * self._clutter_count + a * counts
 
-    def _score_and_delete(self, hit: np.ndarray, t: float) -> list[Track]:
-        """Track scores, M-of-N + SPRT confirmation, and deletion; returns the surviving tracks."""
-        cfg = self.config
-        ln_miss = math.log(1.0 - cfg.p_detect)
-        survivors: list[Track] = []
-        for i, trk in enumerate(self.tracks):
-            trk.t_s = t
-            if hit[i]:
-                trk.misses = 0
-                trk.hits += 1
-            else:
-                trk.misses += 1
-                # L = L + ln(1 - Pd)
-                trk.llr += ln_miss
-            trk.llr_peak = max(trk.llr_peak, trk.llr)
-            if not trk.confirmed:
-                trk.history.append(bool(hit[i]))
-                if trk.llr >= cfg.llr_confirm and sum(trk.history[-cfg.confirm_n:]) >= cfg.confirm_m:
-                    trk.confirmed = True
-                elif trk.llr < trk.llr_peak - cfg.llr_drop_tentative or trk.misses > cfg.max_misses_tentative:
-                    continue
-            elif trk.misses >= cfg.max_misses_confirmed or trk.llr < trk.llr_peak - cfg.llr_drop_confirmed:
-                trk.t_lost_s = t
-                self._lost.append(trk)
-                continue
-            if math.sqrt(max(trk.kf.P[0, 0], trk.kf.P[1, 1])) > cfg.max_pos_sigma_m:
-                continue
-            survivors.append(trk)
-        return survivors
+    def _score_and_delete(self, meas: _Measurements, pi: np.ndarray, pj: np.ndarray, d2: np.ndarray,
+                          det: np.ndarray, t: float) -> _Stack:
+        """Score increments and Kalman updates of the pairs (the radar velocity when valid), the clutter map (from the
+        detections no confirmed track explains), M-of-N + SPRT confirmation, deletion (a lost confirmed track goes
+        to ``_lost``), the merge (of two confirmed tracks of one ship the younger goes): one kernel
+        (``track_kernels.apply_scan``). Marks the used
+        detections in ``meas.assigned``; returns the new stack of the surviving tracks."""
+        cfg, st = self.config, self._st
+        # L = min(cap, L + _hit_llr(d2, |S|, beta_j, amp_j)); x, P updated (_update_track); c = (1 - a) c + a n;
+        # L += ln(1 - Pd) on a miss; confirmation and deletion (sigma_v^2 as Python's power)
+        X, P, F, I, fate, meas.assigned, self._clutter_count = apply_scan(  # noqa: E741
+            self._X, self._P, st.F, st.I, pi, pj, d2, det, _py_square(meas.sig_v[pj], meas.v_ok[pj]), meas.z, meas.R,
+            meas.vel, meas.v_ok, meas.beta, meas.amp, meas.range_m, self._bin_edges, self._clutter_count, t, self._prm,
+            cfg.confirm_n, cfg.confirm_m, cfg.max_misses_tentative, cfg.max_misses_confirmed)
+        out = _Stack(X, P, F, I)
+        gone = np.flatnonzero(fate).tolist()
+        for k in gone:  # the deleted, merged and lost keep their last state
+            self.tracks[k]._st, self.tracks[k]._row = out, k
+            if fate[k] == 2:
+                self._lost.append(self.tracks[k])
+        if not gone:
+            return out
+        keep = np.flatnonzero(fate == 0)
+        self.tracks = [self.tracks[k] for k in keep.tolist()]
+        return _Stack(X[keep], P[keep], F[keep], I[keep])
 
-    def _revive(self, meas: _Measurements, t: float) -> None:
+    def _assemble(self, st: _Stack, revived: list[Track], new: _Stack | None) -> None:
+        """The scan's stack: the survivors (``st``, rows of ``self.tracks``), the revived tracks, the new ones."""
+        parts = [st] + [_Stack(trk.x[None], trk.P[None], trk._st.F[trk._row][None], trk._st.I[trk._row][None])
+                        for trk in revived] + ([new] if new is not None else [])
+        if len(parts) > 1:
+            st = _Stack(*(np.concatenate([getattr(p, a) for p in parts]) for a in ("X", "P", "F", "I")))
+        tracks = self.tracks + revived
+        if new is not None:
+            tracks.extend(Track._of(i, st, 0) for i in new.I[:, I_ID].tolist())
+        for k, trk in enumerate(tracks):
+            trk._st, trk._row = st, k
+        self.tracks, self._st = tracks, st
+        self._X, self._P = st.X, st.P
+
+    def _revive(self, meas: _Measurements, t: float) -> list[Track]:
         """A lost confirmed track (occlusion, a crossing that broke the association) that gates with
-        an unassigned detection comes back under its old id."""
+        an unassigned detection comes back under its old id; returns those, in order."""
         cfg = self.config
+        back: list[Track] = []
         self._lost = [trk for trk in self._lost if t - trk.t_lost_s <= cfg.revive_window_s]
         if self._lost and len(meas.range_m):
             if self._lost_t is not None and t > self._lost_t:
                 F, Q = self._cv(t - self._lost_t)
                 old = [trk for trk in self._lost if trk.t_lost_s < t]
                 if old:  # x = F x, P = F P F' + Q
-                    x, P = predict_many(np.array([trk.kf.x for trk in old]), np.array([trk.kf.P for trk in old]), F, Q)
+                    x, P = predict_all(np.array([trk.kf.x for trk in old]), np.array([trk.kf.P for trk in old]), F, Q)
                     for k, trk in enumerate(old):
                         trk.kf.x, trk.kf.P = x[k], P[k]
             z, R, assigned = meas.z, meas.R, meas.assigned
@@ -457,7 +482,7 @@ class Tracker:
             # by d2 is among them whenever it gates
             Pl = np.array([trk.kf.P[:2, :2] for trk in lost])
             li, lj = gate_screen(z[None, :, :] - np.array([trk.kf.x[:2] for trk in lost])[:, None, :],
-                             Pl[:, 0, 0] + Pl[:, 1, 1], R[:, 0, 0] + R[:, 1, 1], 2.0 * cfg.gate_chi2)
+                                 Pl[:, 0, 0] + Pl[:, 1, 1], R[:, 0, 0] + R[:, 1, 1], 2.0 * cfg.gate_chi2)
             near: list[list[int]] = [[] for _ in lost]
             for n, j in zip(li.tolist(), lj.tolist(), strict=True):
                 near[n].append(j)
@@ -484,103 +509,82 @@ class Tracker:
                     free[j] = False
                     n_free -= 1
                     self._lost.remove(trk)
-                    self.tracks.append(trk)
+                    back.append(trk)
         self._lost_t = t
+        return back
 
-    def _initiate(self, meas: _Measurements, t: float) -> None:
+    def _initiate(self, meas: _Measurements, t: float) -> _Stack | None:
         """Two-point initiation: a free detection that gates with a pending one of the previous scan
-        starts a tentative track; the other free detections become the new pending ones."""
+        starts a tentative track (returned as a stack); the other free detections become the new pending ones."""
         cfg = self.config
-        z, R = meas.z, meas.R
         free = np.flatnonzero(~meas.assigned & (meas.range_m >= cfg.init_min_range_m))
         used = np.zeros(len(free), bool)
-        if self._pending is not None and len(free) and len(self._pending[0]):
-            pz, pR, pv, pok, psig, pamp = self._pending
+        new = None
+        if self._pending is not None and len(free) and len(self._pending[1]):
+            pm, prest = self._pending  # the previous scan's detections and the pending rows of them
             dt = t - self._pending_t
-            var_v = np.where(pok, psig**2, cfg.init_velocity_sigma_mps**2)
-            # x_pred = z_prev + v dt  (v = the radar's velocity, else 0)
-            pred = pz + np.where(pok[:, None], pv, 0.0) * dt
-            # S = R_prev + R + sigma_v^2 dt^2 I, y = z - x_pred, d2 = y' S^-1 y  (gate: d2 <= gate_chi2): one kernel
-            d2, det = pair_mahalanobis(pz, pR, pred, var_v * dt * dt, z[free], R[free])
-            gated = d2 <= cfg.gate_chi2
-            cost = np.where(gated, d2 + np.log(det), 1e9)
-            gi, gj = np.nonzero(gated)
-            if _separate(d2, cost, gi, gj, np.ones(len(gi), bool), *d2.shape):  # the GNN keeps the gated pairs
-                rows, cols = gi, gj
-            else:  # GNN: linear_sum_assignment on the d2 cost (NaN distances pass: not above the gate)
-                rows, cols = linear_sum_assignment(cost)
+            # sigma_v^2 = the radar's velocity variance, else init_velocity_sigma^2; x_pred = z_prev + v dt (v = the
+            # radar's velocity, else 0); S = R_prev + R + sigma_v^2 dt^2 I, y = z - x_pred, d2 = y' S^-1 y (gate:
+            # d2 <= gate_chi2), and whether the GNN keeps exactly the gated pairs (_separate): one kernel
+            d2, det, var_v, rows, cols, sep = initiation_gate(pm.z, pm.R, pm.vel, pm.v_ok, pm.sig_v, prest,
+                                                              cfg.init_velocity_sigma_mps**2, dt, meas.z, meas.R,
+                                                              free, cfg.gate_chi2)
+            if not sep:  # GNN: linear_sum_assignment on the d2 cost (NaN distances pass: not above the gate)
+                rows, cols = linear_sum_assignment(np.where(d2 <= cfg.gate_chi2, d2 + np.log(det), 1e9))
                 keep = ~(d2[rows, cols] > cfg.gate_chi2)
                 rows, cols = rows[keep], cols[keep]
             if len(rows):
-                self._start_tracks(meas, free[cols], rows, (pz, pR, pv, pok, var_v, pamp), d2[rows, cols],
-                                   det[rows, cols], *self._cv(dt), t)
+                new = self._start_tracks(meas, free[cols], pm, prest[rows], var_v, rows, d2[rows, cols],
+                                         det[rows, cols], *self._cv(dt), t)
                 used[cols] = True
-        rest = free[~used]
-        self._pending = (z[rest], R[rest], meas.vel[rest], meas.v_ok[rest], meas.sig_v[rest], meas.amp[rest])
+        self._pending = (meas, free[~used])
         self._pending_t = t
+        return new
 
-    def _start_tracks(self, meas: _Measurements, js: np.ndarray, rows: np.ndarray, pending: tuple[np.ndarray, ...],
-                      d2: np.ndarray, det: np.ndarray, F: np.ndarray, Q: np.ndarray, t: float) -> None:  # noqa: N803
-        """Tentative tracks from the pending detections ``rows`` (of ``pending``: z, R, velocity, its validity, sigma_v^2,
-        amplitude LLR) and the detections ``js``, in order; their filters predicted and updated as stacks (the
-        numbers of one track after the other, ``kalman``)."""
+    def _start_tracks(self, meas: _Measurements, js: np.ndarray, pm: _Measurements, prow: np.ndarray,
+                      var_v: np.ndarray, vrow: np.ndarray, d2: np.ndarray, det: np.ndarray, F: np.ndarray,  # noqa: N803
+                      Q: np.ndarray, t: float) -> _Stack:  # noqa: N803
+        """Tentative tracks from the pending detections ``prow`` of the previous scan ``pm`` (velocity variances
+        ``var_v[vrow]``) and the detections ``js``, in order, as a stack (ids from ``_next_id``)."""
         cfg = self.config
-        pz, pR, pv, pok, var_v, pamp = (a[rows] for a in pending)
-        n = len(rows)
-        # x0 = [z_prev, v]  (v = the radar's velocity, else 0); P0 = blockdiag(R_prev, sigma_v^2 I)
-        x0 = np.zeros((n, 4))
-        x0[:, :2] = pz
-        x0[pok, 2:] = pv[pok]
-        P = np.zeros((n, 4, 4))
-        P[:, :2, :2] = pR
-        P[:, 2, 2] = P[:, 3, 3] = var_v
-        # x = F x, P = F P F' + Q
-        x0, P = predict_many(x0, P, F, Q)
-        new = []
-        for k, (j, d2k, detk, pa, r) in enumerate(zip(js.tolist(), d2.tolist(), det.tolist(), pamp.tolist(),
-                                                      pR.tolist(), strict=True)):
-            trk = Track(self._next_id, KalmanCV(x0[k], P[k]), t)
-            self._next_id += 1
-            beta_j = float(meas.beta[j])
-            llr0 = self._hit_llr(0.0, r[0][0] * r[1][1] - r[0][1] ** 2, beta_j, pa)
-            trk.llr = llr0 + self._hit_llr(d2k, detk, beta_j, float(meas.amp[j]))
-            trk.llr = min(trk.llr, cfg.llr_confirm - 1e-6)  # two hits never confirm on their own
-            trk.llr_peak = trk.llr
-            new.append(trk)
-        self._update_tracks(new, js.tolist(), meas)
-        self.tracks.extend(new)
-
-    def _merge(self, tracks: list[Track]) -> list[Track]:
-        """Drop the younger of two confirmed tracks that describe the same ship."""
-        conf = [t for t in tracks if t.confirmed]
-        if len(conf) < 2:
-            return tracks
-        drop: set[int] = set()
-        # candidate pairs (a < b) by a test with a margin (one kernel), then the exact test in pair order (the drops
-        # of the plain double loop)
-        ia, ib = merge_pairs(np.array([t.kf.x for t in conf]), (1.001 * self.config.merge_distance_m) ** 2, 2.002**2)
-        for a, b in zip(ia.tolist(), ib.tolist(), strict=True):
-            ta, tb = conf[a], conf[b]
-            if ta.track_id in drop or tb.track_id in drop:
-                continue
-            dp = math.hypot(ta.x[0] - tb.x[0], ta.x[1] - tb.x[1])
-            dv = math.hypot(ta.x[2] - tb.x[2], ta.x[3] - tb.x[3])
-            if dp < self.config.merge_distance_m and dv < 2.0:
-                drop.add(max(ta.track_id, tb.track_id))
-        return [t for t in tracks if t.track_id not in drop]
+        n = len(js)
+        # x0 = [z_prev, v]  (v = the radar's velocity, else 0); P0 = blockdiag(R_prev, sigma_v^2 I); x = F x,
+        # P = F P F' + Q; L = _hit_llr(0, |R_prev|, beta_j, amp_prev) + _hit_llr(d2, |S|, beta_j, amp_j), below the
+        # confirmation; the update with detection j (_update_track): one kernel (R01^2 and sigma_v^2 Python's powers)
+        X, P, llr = start_tracks(pm.z, pm.R, pm.vel, pm.v_ok, pm.amp, prow, var_v, np.asarray(vrow, np.int64),
+                                 np.array([r**2 for r in pm.R[prow, 0, 1].tolist()]), js, d2, det, F, Q, meas.z,
+                                 meas.R, meas.vel, meas.v_ok, _py_square(meas.sig_v[js], meas.v_ok[js]), meas.beta,
+                                 meas.amp, math.log(cfg.p_detect), _LN_2PI, cfg.llr_confirm - 1e-6)
+        ids = np.arange(self._next_id, self._next_id + n, dtype=np.int64)
+        self._next_id += n
+        Fl = np.column_stack((llr, llr, np.full(n, t), np.full(n, math.inf)))
+        In = np.zeros((n, 6), np.int64)
+        In[:, I_ID], In[:, I_HITS], In[:, I_HIST], In[:, I_NHIST] = ids, 2, 3, 2
+        return _Stack(X, P, Fl, In)
 
     def confirmed(self) -> list[Track]:
-        return [t for t in self.tracks if t.confirmed]
+        tracks = self.tracks
+        return [tracks[k] for k in np.flatnonzero(self._st.I[:, I_CONF]).tolist()]
 
     def reports(self, assessments: dict[int, tuple[float, float, float, str]] | None = None,
                 tentative_only: bool = False) -> tuple[TrackReport, ...]:
         """TrackReports of all tracks (tentative ones flagged ``confirmed=False``), or of the tentative ones."""
-        out = []
         nan = float("nan")
-        for trk in self.tracks:
-            if tentative_only and trk.confirmed:
+        st = self._st
+        X, P = st.X.copy(), st.P.copy()  # copies, as one stack each
+        ass = assessments or {}
+        out = []
+        for k, (tid, conf) in enumerate(st.I[:, [I_ID, I_CONF]].tolist()):
+            if tentative_only and conf:
                 continue
-            tc, dc, ds, enc = (assessments or {}).get(trk.track_id, (nan, nan, nan, "none"))
-            out.append(TrackReport(trk.track_id, trk.x[:2].copy(), trk.x[2:].copy(), trk.P.copy(),
-                                   trk.confirmed, tc, dc, ds, enc))
+            tc, dc, ds, enc = ass.get(tid, (nan, nan, nan, "none"))
+            out.append(TrackReport(tid, X[k, :2], X[k, 2:], P[k], bool(conf), tc, dc, ds, enc))
         return tuple(out)
+
+
+def _py_square(a: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """``a ** 2`` with Python's power (the C library's ``pow``: not always ``a * a``) where ``ok``, else 0."""
+    out = np.zeros(len(a))
+    if ok.any():
+        out[ok] = [v**2 for v in a[ok].tolist()]
+    return out
