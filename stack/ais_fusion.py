@@ -34,9 +34,10 @@ from scipy.optimize import linear_sum_assignment
 
 from pytest_mass.interfaces import AisReport, RadarDetections, TrackReport
 
-from .fusion import Track, Tracker
-from .kalman import cv_matrices, cv_matrices_many, update_many
-from .scan_kernels import ais_pairs, dead_reckon, is_matching
+from .fusion import Tracker
+from .kalman import cv_matrices
+from .scan_kernels import ais_pairs, is_matching
+from .situation_kernels import CV_EXPONENTS, ais_associate, ais_states, fuse_picture, fuse_rest
 
 KN_MPS = 1852.0 / 3600.0
 _H_FULL = np.eye(4)
@@ -74,6 +75,8 @@ class AisTarget:
     radar_id: int = 0  # associated radar track (0: none)
     _vel_of: AisReport | None = None  # the report whose velocity _vel is
     _vel: tuple[float, float] = (0.0, 0.0)
+    _row_of: AisReport | None = None  # the report whose row _row is
+    _row: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
     def velocity(self) -> tuple[float, float]:
         """[ve, vn] of the latest report from its SOG and COG (kept until the next report)."""
@@ -83,6 +86,14 @@ class AisTarget:
             sog = r.sog_kn * KN_MPS
             self._vel, self._vel_of = (sog * math.sin(cog), sog * math.cos(cog)), r
         return self._vel
+
+    def row(self) -> tuple[float, float, float, float, float]:
+        """(east, north, t_tx, ve, vn) of the latest report: what the dead reckoning needs (kept until the next)."""
+        r = self.report
+        if self._row_of is not r:
+            ve, vn = self.velocity()
+            self._row, self._row_of = (r.east_m, r.north_m, r.t_tx_s, ve, vn), r
+        return self._row
 
     def state(self, t_s: float, cfg: AisFusionConfig) -> tuple[np.ndarray, np.ndarray]:
         """Dead-reckoned state [e, n, ve, vn] and covariance at ``t_s``."""
@@ -98,22 +109,17 @@ class AisTarget:
 
 
 def states_many(targets: list[AisTarget], t_s: float, cfg: AisFusionConfig) -> tuple[np.ndarray, np.ndarray]:
-    """:meth:`AisTarget.state` of every target, stacked: ``x`` (A, 4) and ``P`` (A, 4, 4), bit for bit (the
-    scalars in Python floats as there, ``F P F' + Q`` as one stack of the same matrix products)."""
-    # x = [p + v dt, v], dt = max(t - t_tx, 0): the same float operations element by element
-    rows = np.array([(a.report.east_m, a.report.north_m, a.report.t_tx_s, *a.velocity()) for a in targets],
-                    float).reshape(len(targets), 5)
-    x, dt = dead_reckon(rows, float(t_s))
-    dts = dt.tolist()
-    P0 = _report_cov(cfg.pos_sigma_m, cfg.vel_sigma_mps)
-    P = np.empty((len(targets), 4, 4))
-    P[:] = P0
-    moved = [k for k, dt in enumerate(dts) if dt > 0.0]
-    if moved:
-        F, Q = cv_matrices_many([dts[k] for k in moved], cfg.accel_sigma_mps2)
-        # P = F P0 F' + Q
-        P[moved] = np.matmul(np.matmul(F, P0), F.swapaxes(-1, -2)) + Q
-    return x, P
+    """:meth:`AisTarget.state` of every target, stacked: ``x`` (A, 4) and ``P`` (A, 4, 4), bit for bit (one kernel,
+    ``situation_kernels.ais_states``: the same float operations, ``F P F' + Q`` by the same BLAS products)."""
+    rows = np.array([a.row() for a in targets], float).reshape(len(targets), 5)
+    return ais_states(rows, float(t_s), _report_cov_rw(cfg.pos_sigma_m, cfg.vel_sigma_mps), cfg.accel_sigma_mps2**2,
+                      CV_EXPONENTS)
+
+
+@functools.lru_cache(maxsize=8)
+def _report_cov_rw(pos_sigma_m: float, vel_sigma_mps: float) -> np.ndarray:
+    """:func:`_report_cov` as a writeable array (one numba signature for the kernels; never written)."""
+    return np.array(_report_cov(pos_sigma_m, vel_sigma_mps))
 
 
 @dataclass(slots=True)
@@ -144,6 +150,8 @@ class AisFusion:
     tracks: list[FusedTrack] = field(default_factory=list)
     _next_id: int = 0
     _last_tick_s: float = -math.inf
+    states: tuple[np.ndarray, np.ndarray] = field(default_factory=lambda: (np.zeros((0, 4)), np.zeros((0, 4, 4))))
+    _states_of: list[FusedTrack] | None = None  # the track list ``states`` belongs to
 
     def ingest(self, reports: Iterable[AisReport]) -> None:
         """Take the AIS reports of a step (the newest per MMSI wins)."""
@@ -165,106 +173,128 @@ class AisFusion:
         return True
 
     def fuse(self, tracker: Tracker, t_s: float) -> list[FusedTrack]:
-        """Associate, fuse new AIS reports into their radar tracks, and return the fused confirmed tracks."""
+        """Associate, fuse new AIS reports into their radar tracks, and return the fused confirmed tracks; their
+        states and covariances as two stacks (copies) in :attr:`states`.
+
+        The numbers are those of the NumPy form of session 5 (``tests/test_situation_kernels.py``): the AIS
+        targets' states dead-reckoned (:meth:`AisTarget.state`) and GNN-associated to the confirmed radar tracks
+        on the gated 4-D Mahalanobis distance, sticky ids, a fresh report fused into its radar track
+        (``kalman.update_many`` with ``H = I``), the AIS-only targets an unassociated radar track stands for
+        suppressed (``suppress_m``, ``suppress_v_mps``): one kernel (``situation_kernels.fuse_picture``) unless the
+        assignment needs ``linear_sum_assignment``."""
         cfg = self.config
         self.targets = {m: a for m, a in self.targets.items() if t_s - a.report.t_tx_s <= cfg.max_age_s}
         radar = tracker.confirmed()
         targets = list(self.targets.values())
-        xs, Ps = states_many(targets, t_s, cfg)  # (A, 4), (A, 4, 4): AisTarget.state of each, bit for bit
-        pairs = self._associate(targets, radar, xs, Ps)
-        live = {trk.track_id for trk in radar}
-        fused: list[tuple[AisTarget, Track]] = []
-        fresh: list[tuple[int, Track]] = []  # (target index, radar track) of the new reports to fuse
-        taken: set[int] = set()
-        for k, a in enumerate(targets):
-            trk = pairs.get(a.mmsi)
-            a.radar_id = trk.track_id if trk is not None else 0
-            if a.track_id == 0 or (a.track_id in live and a.track_id != a.radar_id):
-                a.track_id = a.radar_id if trk is not None and a.radar_id not in taken else self._new_id()
-            if trk is not None:
-                taken.add(trk.track_id)
-                fused.append((a, trk))
-                if not a.used:
-                    fresh.append((k, trk))
+        A = len(targets)
+        xr = np.array([trk.x for trk in radar], float).reshape(-1, 4)  # (R, 4), (R, 4, 4): copies
+        Pr = np.array([trk.P for trk in radar], float).reshape(-1, 4, 4)
+        rows = np.array([a.row() for a in targets], float).reshape(A, 5)
+        ids = np.array([(a.track_id, a.used) for a in targets], np.int64).reshape(A, 2)
+        tid_r = np.array([trk.track_id for trk in radar], np.int64)
+        # y = x_a - x_r; d2 >= |y|^2 / lambda_max(S) >= |y|^2 / trace(S), S = P_a + P_r: a pair with |y|^2 > 2 gate
+        # trace(S) is outside the gate whatever its d2, so only the others are solved (dense traffic: most pairs are
+        # far apart)
+        gate = cfg.gate_chi2
+        rest = (ids, tid_r, self._next_id, cfg.ais_id_base, cfg.suppress_m, cfg.suppress_v_mps)
+        try:
+            status, got, X, P, lone, next_id = fuse_picture(
+                rows, float(t_s), _report_cov_rw(cfg.pos_sigma_m, cfg.vel_sigma_mps), cfg.accel_sigma_mps2**2,
+                CV_EXPONENTS, xr, Pr, 2.0 * gate, gate, _H_FULL, *rest)
+        except np.linalg.LinAlgError:  # a singular S: no association (as NumPy's solve of the former form)
+            status = 3
+        if status:
+            pair, xs, Ps = self._assign(rows, t_s, xr, Pr, status)
+            got, X, P, lone, next_id = fuse_rest(xr, Pr, xs, Ps, _H_FULL, np.array(pair, np.int64).reshape(A), *rest)
+        self._next_id = next_id
+        out: list[FusedTrack] = []
+        alone: list[AisTarget] = []
+        n = 0
+        for a, (j, tid, rid, flag) in zip(targets, got.tolist(), strict=True):
+            a.track_id, a.radar_id = tid, rid
+            if j >= 0:
+                trk = radar[j]
+                if flag & 1:  # the fresh report is fused: the radar track's filter takes the update
                     a.used = True
-        if fresh:  # x = x + K (z - x), z = the dead-reckoned AIS state, R = its covariance (one stack)
-            ks = [k for k, _ in fresh]
-            x, P = update_many(np.array([trk.kf.x for _, trk in fresh]), np.array([trk.kf.P for _, trk in fresh]),
-                               xs[ks], Ps[ks], _H_FULL)
-            for n, (_, trk) in enumerate(fresh):
-                trk.kf.x, trk.kf.P = x[n], P[n]
-        out = [FusedTrack(a.track_id, trk.x, trk.P, max(trk.hits, a.n_reports), "radar+ais", a.mmsi)
-               for a, trk in fused]
-        lone = [trk for trk in radar if trk.track_id not in taken]
-        alone = [k for k, a in enumerate(targets) if not a.radar_id]
-        hidden = self._suppressed(xs, alone, lone)
-        out.extend(FusedTrack(targets[k].track_id, xs[k], Ps[k], targets[k].n_reports, "ais", targets[k].mmsi)
-                   for k in alone if k not in hidden)
-        out.extend(FusedTrack(t.track_id, t.x, t.P, t.hits, "radar") for t in lone)
+                    trk.kf.x, trk.kf.P = xr[j], Pr[j]
+                out.append(FusedTrack(tid, X[n], P[n], max(trk.hits, a.n_reports), "radar+ais", a.mmsi))
+                n += 1
+            elif flag & 4:
+                alone.append(a)
+        for a in alone:
+            out.append(FusedTrack(a.track_id, X[n], P[n], a.n_reports, "ais", a.mmsi))
+            n += 1
+        for j in lone.tolist():
+            trk = radar[j]
+            out.append(FusedTrack(trk.track_id, X[n], P[n], trk.hits, "radar"))
+            n += 1
         self.tracks = out
+        self.states = (X, P)
+        self._states_of = out
         return out
 
     def _new_id(self) -> int:
         self._next_id += 1
         return self.config.ais_id_base + self._next_id
 
-    def _suppressed(self, xs: np.ndarray, alone: list[int], lone: list[Track]) -> set[int]:
-        """The AIS targets ``alone`` (indices into ``xs``) that an unassociated radar track stands for: closer than
-        ``suppress_m`` with a velocity within ``suppress_v_mps`` (candidates by a vectorised test with a margin,
-        then the exact test of each pair)."""
-        if not alone or not lone:
-            return set()
+    def _assign(self, rows: np.ndarray, t_s: float, xr: np.ndarray, Pr: np.ndarray,  # noqa: N803
+                status: int) -> tuple[list[int], np.ndarray, np.ndarray]:
+        """The association where :func:`situation_kernels.fuse_picture` stopped: ``status`` 1 gated pairs share a
+        target or a track (``linear_sum_assignment``), 2 a candidate is not finite (the NumPy form: numba's solve
+        rejects what NumPy's solves), 3 a singular S (no association). Returns per target the radar index or -1, and
+        the targets' states ``xs`` (A, 4), ``Ps`` (A, 4, 4)."""
         cfg = self.config
-        xr = np.array([t.x for t in lone]).reshape(-1, 4)
-        d = xs[alone][:, None, :] - xr[None, :, :]
-        near = (np.hypot(d[..., 0], d[..., 1]) < 1.001 * cfg.suppress_m) & \
-            (np.hypot(d[..., 2], d[..., 3]) < 1.001 * cfg.suppress_v_mps)
-        out = set()
-        for i in np.flatnonzero(near.any(axis=1)).tolist():
-            x = xs[alone[i]]
-            if any(math.hypot(x[0] - t.x[0], x[1] - t.x[1]) < cfg.suppress_m
-                   and math.hypot(x[2] - t.x[2], x[3] - t.x[3]) < cfg.suppress_v_mps for t in lone):
-                out.add(alone[i])
-        return out
-
-    def _associate(self, targets: list[AisTarget], radar: list[Track], xa: np.ndarray,
-                   Pa: np.ndarray) -> dict[int, Track]:  # noqa: N803
-        """GNN assignment of AIS targets (states ``xa`` (A, 4), ``Pa`` (A, 4, 4)) to confirmed radar tracks on the
-        gated 4-D Mahalanobis distance."""
-        if not targets or not radar:
-            return {}
         big = 1e9
-        xr = np.array([trk.x for trk in radar], float).reshape(-1, 4)  # (R, 4)
-        Pr = np.array([trk.P for trk in radar], float).reshape(-1, 4, 4)
-        # y = x_a - x_r; d2 >= |y|^2 / lambda_max(S) >= |y|^2 / trace(S), S = P_a + P_r: a pair with |y|^2 > 2 gate
-        # trace(S) is outside the gate whatever its d2, so only the others are solved (dense traffic: most pairs are
-        # far apart); the screen (gate_screen) and the candidates' y and S in one kernel
-        gate = self.config.gate_chi2
-        ia, ir, ys, Ss = ais_pairs(np.ascontiguousarray(xa, float), np.ascontiguousarray(Pa, float), xr, Pr, 2.0 * gate)
+        gate = cfg.gate_chi2
+        P0 = _report_cov_rw(cfg.pos_sigma_m, cfg.vel_sigma_mps)
+        xs, Ps = ais_states(rows, float(t_s), P0, cfg.accel_sigma_mps2**2, CV_EXPONENTS)
+        out = [-1] * len(rows)
+        if status == 3:
+            return out, xs, Ps
+        if status == 2:
+            got = self._costs_numpy(xs, Ps, xr, Pr)
+            if got is None:
+                return out, xs, Ps
+            ia, ir, d2 = got
+            ok = d2[ia, ir] <= gate
+            if bool(np.isfinite(d2[ia, ir][ok]).all()) and is_matching(ia, ir, ok, *d2.shape):
+                for i, j in zip(ia[ok].tolist(), ir[ok].tolist(), strict=True):
+                    out[i] = j
+                return out, xs, Ps
+        else:
+            d2 = ais_associate(rows, float(t_s), P0, cfg.accel_sigma_mps2**2, CV_EXPONENTS, xr, Pr, 2.0 * gate, gate)[3]
+        cost = np.where(d2 <= gate, d2, big)
+        rows_, cols = linear_sum_assignment(cost)
+        for i, j in zip(rows_.tolist(), cols.tolist(), strict=True):
+            if cost[i, j] < big:
+                out[i] = j
+        return out, xs, Ps
+
+    def _costs_numpy(self, xa: np.ndarray, Pa: np.ndarray, xr: np.ndarray, Pr: np.ndarray  # noqa: N803
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """The candidate pairs and the (A, R) ``d2`` of :func:`situation_kernels.ais_costs` in NumPy (for
+        non-finite candidates); None where the solve fails."""
+        ia, ir, ys, Ss = ais_pairs(np.ascontiguousarray(xa, float), np.ascontiguousarray(Pa, float), xr, Pr,
+                                   2.0 * self.config.gate_chi2)
         d2 = np.full((len(xa), len(xr)), np.inf)
         if len(ia):
-            ys, Ss = ys[None], Ss[None]  # (1, M, 4) and (1, M, 4, 4): the former layout per pair
+            ys, Ss = ys[None], Ss[None]  # (1, M, 4) and (1, M, 4, 4)
             try:
-                # d2 = y' S^-1 y for every candidate pair
                 d2[ia, ir] = np.einsum("arj,arj->ar", ys, np.linalg.solve(Ss, ys[..., None])[..., 0])[0]
             except np.linalg.LinAlgError:
-                return {}
-        cost = np.where(d2 <= gate, d2, big)
-        ok = d2[ia, ir] <= gate
-        if bool(np.isfinite(d2[ia, ir][ok]).all()) and is_matching(ia, ir, ok, *d2.shape):
-            rows, cols = ia[ok], ir[ok]  # no two gated pairs share a target or a track: the assignment keeps them all
-        else:
-            rows, cols = linear_sum_assignment(cost)
-        return {targets[i].mmsi: radar[j] for i, j in zip(rows.tolist(), cols.tolist(), strict=True)
-                if cost[i, j] < big}
+                return None
+        return ia, ir, d2
 
     def reports(self, tracker: Tracker, assessments: dict[int, tuple[float, float, float, str]]
                 ) -> tuple[TrackReport, ...]:
         """TrackReports of the fused tracks and of the tracker's tentative tracks."""
         nan = float("nan")
         none = (nan, nan, nan, "none")
-        x = np.array([f.x for f in self.tracks], float).reshape(-1, 4)  # copies, as one stack each
-        P = np.array([f.P for f in self.tracks], float).reshape(-1, 4, 4)
+        if self._states_of is self.tracks:
+            x, P = self.states  # copies, as one stack each
+        else:
+            x = np.array([f.x for f in self.tracks], float).reshape(-1, 4)
+            P = np.array([f.P for f in self.tracks], float).reshape(-1, 4, 4)
         out = [TrackReport(f.track_id, x[k, :2], x[k, 2:], P[k], True, *assessments.get(f.track_id, none))
                for k, f in enumerate(self.tracks)]
         out += tracker.reports(tentative_only=True)

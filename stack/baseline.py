@@ -25,7 +25,7 @@ from pytest_mass.interfaces import (
 )
 
 from .ais_fusion import AisFusion, AisFusionConfig, empty_scan
-from .awareness import Awareness, AwarenessConfig, stack_states
+from .awareness import Awareness, AwarenessConfig
 from .cdca import CDCAConfig, Obstacle, VelocityObstacleCDCA
 from .control import HeadingAutopilot, HeadingAutopilotConfig, SpeedController, SpeedControllerConfig
 from .fusion import Tracker, TrackerConfig
@@ -366,7 +366,7 @@ class BaselineStack:
         chi_r = self._route_course(pos)
         route_vel = (self.cruise_mps * math.sin(chi_r), self.cruise_mps * math.cos(chi_r))
         confirmed = self.fusion.fuse(self.tracker, obs.t_s)  # radar tracks fused with AIS, AIS-only tracks
-        states = stack_states(confirmed)  # their x and P as stacks, once for the visibility, awareness and CDCA
+        states = self.fusion.states  # their x and P as stacks (copies), for the visibility, awareness and CDCA
         polar = track_polar(*states, pos[0], pos[1])  # position sigma, range, bearing
         restricted = self.visibility.update(obs.t_s, confirmed, pos, polar)
         horizon = math.hypot(self.goal[0] - pos[0], self.goal[1] - pos[1]) / max(self.cruise_mps, 0.5) \

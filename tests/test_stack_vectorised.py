@@ -19,6 +19,7 @@ import pytest
 from pytest_mass_baseline.ais_fusion import AisFusion, AisFusionConfig, AisTarget, states_many
 from pytest_mass_baseline.fusion import Track
 from pytest_mass_baseline.kalman import KalmanCV, cv_matrices, cv_matrices_many, predict_many, update_many
+from pytest_mass_baseline.situation_kernels import suppressed
 from pytest_mass_baseline.visibility import VisibilityEstimator
 
 from pytest_mass.interfaces import AisReport, Sighting, wrap_angle
@@ -104,8 +105,8 @@ def test_stacked_ais_states_equal_the_target_state() -> None:
 
 
 def test_suppression_equals_the_pairwise_test() -> None:
-    """The vectorised pre-filter of the AIS-only suppression keeps exactly the targets of the plain pair loop,
-    also with pairs at the threshold distance and speed difference."""
+    """The AIS-only suppression (``situation_kernels.suppressed``, CPython's hypot) keeps exactly the targets of
+    the plain pair loop, also with pairs at the threshold distance and speed difference."""
     rng = np.random.default_rng(11)
     fusion = AisFusion()
     cfg = fusion.config
@@ -123,7 +124,8 @@ def test_suppression_equals_the_pairwise_test() -> None:
         plain = {k for k in alone if any(math.hypot(xs[k][0] - t.x[0], xs[k][1] - t.x[1]) < cfg.suppress_m
                                          and math.hypot(xs[k][2] - t.x[2], xs[k][3] - t.x[3]) < cfg.suppress_v_mps
                                          for t in lone)}
-        assert fusion._suppressed(xs, alone, lone) == plain
+        near = suppressed(xs[alone], np.array([t.x for t in lone]), cfg.suppress_m, cfg.suppress_v_mps)
+        assert {alone[i] for i in np.flatnonzero(near).tolist()} == plain
 
 
 def test_sighting_match_equals_the_pairwise_test() -> None:

@@ -1,0 +1,292 @@
+"""The per-scan numba kernels of the picture after the tracker (AIS fusion), bit-identical to the NumPy forms.
+
+Issue 19, session 6: ``AisFusion.fuse`` ran the AIS targets' dead reckoning, the AIS-radar association's gate,
+solves and Mahalanobis costs, the Kalman update of the fused tracks and the suppression test as many small NumPy
+calls. Inside numba, ``a @ b`` and ``np.linalg.solve`` call the same BLAS/LAPACK routines as NumPy (gemm, gemv,
+gesv), and ``np.linalg.solve(S, I)`` gives the bits of NumPy's ``np.linalg.inv(S)`` (measured, /work/notes
+blas_identity*.py), so the kernels write the matrix work with ``@`` and ``solve`` in the order of the NumPy code
+they replace (no fastmath, no hand loops for the products). Two details keep the last bit:
+
+* the powers of ``kalman.cv_matrices`` are Python's ``d**4`` etc., i.e. the C library's ``pow``: the kernels call
+  ``pow`` with the exponents passed at run time (:data:`CV_EXPONENTS`), because LLVM folds a constant
+  ``d ** 2.0`` into ``d * d``, which rounds differently;
+* NumPy's ``einsum("arj,arj->ar")`` of four products sums them as ``(p0 + p2) + (p1 + p3)`` (two SIMD lanes).
+
+``tests/test_situation_kernels.py`` keeps the former forms as oracles and compares them bit for bit.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numba import njit
+
+from pytest_mass import interfaces
+
+from .scan_kernels import drop_stale_cache, py_hypot
+
+drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")))
+
+CV_EXPONENTS = np.array([4.0, 3.0, 2.0])
+"""The exponents of ``kalman.cv_matrices``' ``dt**4 / 4``, ``dt**3 / 2`` and ``dt**2``, passed at run time."""
+
+
+@njit(cache=True)
+def ais_states(rows, t_s, P0, q, expo):  # pragma: no cover - jit
+    """``ais_fusion.states_many`` of the rows (A, 5) = (east, north, t_tx, ve, vn): x (A, 4) = [p + v dt, v] with
+    dt = max(t - t_tx, 0) (NaN propagates, as ``np.maximum``) and P (A, 4, 4) = F P0 F' + Q where dt > 0, else P0
+    (``kalman.cv_matrices`` with ``q`` = accel_sigma^2 and the exponents ``expo`` = :data:`CV_EXPONENTS`)."""
+    A = rows.shape[0]
+    x = np.empty((A, 4))
+    P = np.empty((A, 4, 4))
+    F = np.eye(4)
+    Q = np.empty((4, 4))
+    for k in range(A):
+        d = t_s - rows[k, 2]
+        d = d if (d >= 0.0 or d != d) else 0.0
+        x[k, 0] = rows[k, 0] + rows[k, 3] * d
+        x[k, 1] = rows[k, 1] + rows[k, 4] * d
+        x[k, 2] = rows[k, 3]
+        x[k, 3] = rows[k, 4]
+        if d > 0.0:
+            F[0, 2] = F[1, 3] = d
+            a, b, c = d ** expo[0] / 4.0, d ** expo[1] / 2.0, d ** expo[2]
+            for i in range(4):
+                for j in range(4):
+                    Q[i, j] = q * 0.0
+            Q[0, 0] = Q[1, 1] = q * a
+            Q[0, 2] = Q[1, 3] = Q[2, 0] = Q[3, 1] = q * b
+            Q[2, 2] = Q[3, 3] = q * c
+            P[k] = (F @ P0) @ F.T + Q
+        else:
+            P[k] = P0
+    return x, P
+
+
+@njit(cache=True)
+def ais_costs(xa, Pa, xr, Pr, bound, gate):  # pragma: no cover - jit
+    """``AisFusion._associate`` up to the assignment: the pairs that can gate (``scan_kernels.ais_pairs``'
+    screen), the (A, R) ``d2`` = y' S^-1 y of them (inf elsewhere; ``np.linalg.solve`` and ``einsum``'s sum), and
+    ``status``: 0 the gated pairs share no target and no track (the assignment is them), 1 the assignment must be
+    solved, 2 a candidate's y or S is not finite (numba's solve would raise where NumPy's does not: use the NumPy
+    form). Raises ``np.linalg.LinAlgError`` where NumPy's solve does (a singular S)."""
+    A, Rn = xa.shape[0], xr.shape[0]
+    d2 = np.full((A, Rn), np.inf)
+    ia = np.empty(A * Rn, np.int64)
+    ir = np.empty(A * Rn, np.int64)
+    tr_r = np.empty(Rn)
+    for r in range(Rn):
+        tr_r[r] = ((Pr[r, 0, 0] + Pr[r, 1, 1]) + Pr[r, 2, 2]) + Pr[r, 3, 3]
+    n = 0
+    for a in range(A):
+        tr_a = ((Pa[a, 0, 0] + Pa[a, 1, 1]) + Pa[a, 2, 2]) + Pa[a, 3, 3]
+        for r in range(Rn):
+            yy = 0.0
+            for k in range(4):
+                y = xa[a, k] - xr[r, k]
+                yy = y * y if k == 0 else yy + y * y
+            if not yy > bound * (tr_a + tr_r[r]):
+                ia[n], ir[n] = a, r
+                n += 1
+    y = np.empty(4)
+    S = np.empty((4, 4))
+    for m in range(n):
+        a, r = ia[m], ir[m]
+        for k in range(4):
+            y[k] = xa[a, k] - xr[r, k]
+            for j in range(4):
+                S[k, j] = Pa[a, k, j] + Pr[r, k, j]
+        if not (np.isfinite(y).all() and np.isfinite(S).all()):
+            return ia[:0], ir[:0], d2, 2
+    for m in range(n):
+        a, r = ia[m], ir[m]
+        for k in range(4):
+            y[k] = xa[a, k] - xr[r, k]
+            for j in range(4):
+                S[k, j] = Pa[a, k, j] + Pr[r, k, j]
+        s = np.linalg.solve(S, y)
+        d2[a, r] = (y[0] * s[0] + y[2] * s[2]) + (y[1] * s[1] + y[3] * s[3])
+    row = np.zeros(A, np.bool_)
+    col = np.zeros(Rn, np.bool_)
+    for m in range(n):
+        a, r = ia[m], ir[m]
+        if d2[a, r] <= gate:
+            if row[a] or col[r]:
+                return ia[:n], ir[:n], d2, 1
+            row[a] = col[r] = True
+    return ia[:n], ir[:n], d2, 0
+
+
+@njit(cache=True)
+def kf_update(x, P, z, R, H):  # pragma: no cover - jit
+    """``kalman.update_many`` (= ``KalmanCV.update`` per track) of N tracks with one ``H`` (m, 4): y = z - H x,
+    S = H P H' + R, K = P H' S^-1 (``solve(S, I)``: NumPy's ``inv``), x + K y and the Joseph-form P."""
+    N = x.shape[0]
+    m = H.shape[0]
+    eye_m = np.eye(m)
+    eye4 = np.eye(4)
+    HT = H.T
+    xo = np.empty((N, 4))
+    Po = np.empty((N, 4, 4))
+    for k in range(N):
+        xk = np.ascontiguousarray(x[k])
+        Pk = np.ascontiguousarray(P[k])
+        Rk = np.ascontiguousarray(R[k])
+        y = z[k] - H @ xk
+        PHT = Pk @ HT
+        S = H @ PHT + Rk
+        K = PHT @ np.linalg.solve(S, eye_m)
+        xo[k] = xk + K @ y
+        I_KH = eye4 - K @ H
+        Po[k] = (I_KH @ Pk) @ I_KH.T + (K @ Rk) @ K.T
+    return xo, Po
+
+
+@njit(cache=True)
+def suppressed(xs, xr, d_max, v_max):  # pragma: no cover - jit
+    """Per row of ``xs`` (A, 4): whether a row of ``xr`` (R, 4) is closer than ``d_max`` in position and
+    ``v_max`` in velocity (CPython's ``math.hypot``: :func:`scan_kernels.py_hypot`)."""
+    out = np.zeros(xs.shape[0], np.bool_)
+    for i in range(xs.shape[0]):
+        for j in range(xr.shape[0]):
+            if py_hypot(xs[i, 0] - xr[j, 0], xs[i, 1] - xr[j, 1]) < d_max and \
+                    py_hypot(xs[i, 2] - xr[j, 2], xs[i, 3] - xr[j, 3]) < v_max:
+                out[i] = True
+                break
+    return out
+
+
+
+@njit(cache=True)
+def ais_associate(rows, t_s, P0, q, expo, xr, Pr, bound, gate):  # pragma: no cover - jit
+    """The AIS targets' states (:func:`ais_states`) and their association costs to the radar tracks ``xr``, ``Pr``
+    (:func:`ais_costs`): ``xs``, ``Ps``, ``pair`` (A,) the radar index of each target where the gated pairs share
+    no target and no track (else -1), the (A, R) ``d2`` and :func:`ais_costs`' ``status`` (0 with no tracks or
+    no targets). Raises ``np.linalg.LinAlgError`` where NumPy's solve does."""
+    xs, Ps = ais_states(rows, t_s, P0, q, expo)
+    A, Rn = xs.shape[0], xr.shape[0]
+    pair = np.full(A, -1, np.int64)
+    if A == 0 or Rn == 0:
+        return xs, Ps, pair, np.full((A, Rn), np.inf), 0
+    ia, ir, d2, status = ais_costs(xs, Ps, xr, Pr, bound, gate)
+    if status == 0:
+        for m in range(ia.shape[0]):
+            if d2[ia[m], ir[m]] <= gate:
+                pair[ia[m]] = ir[m]
+    return xs, Ps, pair, d2, status
+
+
+@njit(cache=True)
+def fuse_rest(xr, Pr, xs, Ps, H, pair, ids, tid_r, next_id, base, d_max, v_max):  # pragma: no cover - jit
+    """The rest of ``AisFusion.fuse`` once each target has its radar index ``pair[k]`` (-1: none).
+
+    * sticky ids, target by target as ``fuse`` did: ``ids`` (A, 2) = (track id, used) of the targets, ``tid_r``
+      (R,) the radar tracks' ids, ``next_id`` the last AIS id given (ids are ``base + n``);
+    * the Kalman update (:func:`kf_update`) of the radar track of each target with a fresh report (not used
+      yet; ``xr``, ``Pr`` updated in place);
+    * the suppression (:func:`suppressed`) of the targets without a radar track against the radar tracks no target
+      took;
+    * the picture's stacks X (N, 4), P (N, 4, 4) in the order of ``fuse``'s list: the targets with a radar track
+      (its updated row), the shown AIS-only targets, the radar-only tracks.
+
+    Returns (A, 4) ints (radar index, track id, radar id, flags: 1 fresh, 2 no radar track, 4 shown), X, P, the
+    radar-only indices and ``next_id``."""
+    A, Rn = xs.shape[0], xr.shape[0]
+    out = np.zeros((A, 4), np.int64)
+    taken = np.zeros(Rn, np.bool_)
+    nf = 0
+    for k in range(A):
+        j = pair[k]
+        rid = tid_r[j] if j >= 0 else 0
+        tid = ids[k, 0]
+        live = False
+        for r in range(Rn):
+            if tid_r[r] == tid:
+                live = True
+                break
+        if tid == 0 or (live and tid != rid):
+            took = False
+            if j >= 0:
+                for r in range(Rn):
+                    if taken[r] and tid_r[r] == rid:
+                        took = True
+                        break
+            if j >= 0 and not took:
+                tid = rid
+            else:
+                next_id += 1
+                tid = base + next_id
+        flag = 0 if rid else 2
+        if j >= 0:
+            taken[j] = True
+            if not ids[k, 1]:
+                flag |= 1
+                nf += 1
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = j, tid, rid, flag
+    if nf:
+        js = np.empty(nf, np.int64)
+        xf = np.empty((nf, 4))
+        Pf = np.empty((nf, 4, 4))
+        zf = np.empty((nf, 4))
+        Rf = np.empty((nf, 4, 4))
+        n = 0
+        for k in range(A):
+            if out[k, 3] & 1:
+                j = pair[k]
+                js[n] = j
+                xf[n], Pf[n], zf[n], Rf[n] = xr[j], Pr[j], xs[k], Ps[k]
+                n += 1
+        xo, Po = kf_update(xf, Pf, zf, Rf, H)
+        for n in range(nf):
+            xr[js[n]], Pr[js[n]] = xo[n], Po[n]
+    n_lone = 0
+    for j in range(Rn):
+        if not taken[j]:
+            n_lone += 1
+    lone = np.empty(n_lone, np.int64)
+    x_lone = np.empty((n_lone, 4))
+    n = 0
+    for j in range(Rn):
+        if not taken[j]:
+            lone[n] = j
+            x_lone[n] = xr[j]
+            n += 1
+    n_fused = 0
+    n_shown = 0
+    for k in range(A):
+        if pair[k] >= 0:
+            n_fused += 1
+        if out[k, 3] & 2 and not suppressed(xs[k:k + 1], x_lone, d_max, v_max)[0]:
+            out[k, 3] |= 4
+            n_shown += 1
+    N = n_fused + n_shown + n_lone
+    X = np.empty((N, 4))
+    P = np.empty((N, 4, 4))
+    n = 0
+    for k in range(A):
+        if pair[k] >= 0:
+            X[n], P[n] = xr[pair[k]], Pr[pair[k]]
+            n += 1
+    for k in range(A):
+        if out[k, 3] & 4:
+            X[n], P[n] = xs[k], Ps[k]
+            n += 1
+    for j in lone:
+        X[n], P[n] = xr[j], Pr[j]
+        n += 1
+    return out, X, P, lone, next_id
+
+
+@njit(cache=True)
+def fuse_picture(rows, t_s, P0, q, expo, xr, Pr, bound, gate, H, ids, tid_r, next_id, base, d_max,
+                 v_max):  # pragma: no cover - jit
+    """``AisFusion.fuse`` in one call where the association needs no assignment solver: :func:`ais_associate`,
+    then (status 0) :func:`fuse_rest`. Returns the status and :func:`fuse_rest`'s results (empty, ``next_id``
+    unchanged, for status 1 or 2: the caller then assigns and calls :func:`fuse_rest` itself)."""
+    xs, Ps, pair, _, status = ais_associate(rows, t_s, P0, q, expo, xr, Pr, bound, gate)
+    if status != 0:
+        return status, np.zeros((0, 4), np.int64), np.empty((0, 4)), np.empty((0, 4, 4)), np.empty(0, np.int64), \
+            next_id
+    out, X, P, lone, next_id = fuse_rest(xr, Pr, xs, Ps, H, pair, ids, tid_r, next_id, base, d_max, v_max)
+    return status, out, X, P, lone, next_id
