@@ -12,14 +12,16 @@ headings and bearings are compass angles in radians (0 = north, pi/2 = east, clo
 SI units, with units in names.
 
 A stack is any object with ``reset``, ``step`` and ``telemetry`` (see :class:`Stack`); select one
-with ``pytest --mass-stack module:attr`` (``attr`` is a class or a zero-argument factory).
+with ``pytest --mass-stack module:attr`` (``attr`` is a class or a zero-argument factory). A stack
+may also offer a compiled form of its quiet steps (:class:`QuietSteps`), which the harness then runs
+in one kernel call for a whole stretch of steps.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol, TypeVar, runtime_checkable
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -38,6 +40,73 @@ def wrap_angle(angle_rad: _A, start_rad: float = -math.pi) -> _A:
     if isinstance(w, float) and w >= start_rad + TWO_PI:  # (tiny negative) % 2 pi rounds up to 2 pi
         w = start_rad
     return w
+
+def cpython_hypot(a: float, b: float) -> float:
+    """CPython 3.11's ``math.hypot(a, b)`` in plain float arithmetic, bit for bit, to be compiled with numba
+    (``numba.njit(cpython_hypot)``) by the harness's and the stack's kernels: numba's own ``math.hypot`` is
+    the C library's, which differs from CPython's in the last bit on ~0.1 % of inputs. The algorithm of
+    ``Modules/mathmodule.c`` ``vector_norm`` for two values: Veltkamp-Dekker exact squares, a compensated
+    sum, one differential correction of the square root; subnormal inputs scaled by ``DBL_MIN`` first."""
+    x0, x1 = abs(a), abs(b)
+    mx = 0.0
+    nan = False
+    if x0 != x0:
+        nan = True
+    elif x0 > mx:
+        mx = x0
+    if x1 != x1:
+        nan = True
+    elif x1 > mx:
+        mx = x1
+    if math.isinf(mx):
+        return mx
+    if nan:
+        return math.nan
+    if mx == 0.0:
+        return mx
+    factor = 1.0
+    _, e = math.frexp(mx)
+    if e < -1023:  # subnormal: CPython recurses once on the values divided by DBL_MIN
+        factor, x0, x1 = _DBL_MIN, x0 / _DBL_MIN, x1 / _DBL_MIN
+        _, e = math.frexp(mx / _DBL_MIN)
+    scale = math.ldexp(1.0, -e)
+    csum, frac1, frac2 = 1.0, 0.0, 0.0
+    for k in range(2):
+        x = (x0 if k == 0 else x1) * scale
+        t = x * _VELTKAMP  # (hi, lo) = x * x exactly (dl_mul of dl_split halves)
+        xh = t - (t - x)
+        xl = x - xh
+        p = xh * xh
+        q = xh * xl + xl * xh
+        hi = p + q
+        lo = p - hi + q + xl * xl
+        s_ = csum + hi
+        frac2 += hi - (s_ - csum)
+        csum = s_
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    t = -h * _VELTKAMP  # (hi, lo) = (-h) * h exactly
+    xh = t - (t + h)
+    xl = -h - xh
+    t = h * _VELTKAMP
+    yh = t - (t - h)
+    yl = h - yh
+    p = xh * yh
+    q = xh * yl + xl * yh
+    hi = p + q
+    lo = p - hi + q + xl * yl
+    s_ = csum + hi
+    frac2 += hi - (s_ - csum)
+    csum = s_
+    frac1 += lo
+    x = csum - 1.0 + (frac1 + frac2)
+    h += x / (2.0 * h)
+    return factor * (h / scale)
+
+
+_DBL_MIN = 2.2250738585072014e-308
+_VELTKAMP = 134217729.0  # 2**27 + 1
+
 
 ENCOUNTERS = ("none", "head_on", "crossing_give_way", "crossing_stand_on", "overtaking", "overtaken",
               "restricted_visibility")
@@ -269,3 +338,36 @@ class Stack(Protocol):
     def step(self, observation: Observation) -> Command: ...
 
     def telemetry(self) -> Telemetry: ...
+
+
+QUIET_READING = ("t_s", "east_m", "north_m", "sog_mps", "cog_rad", "heading_rad", "yaw_rate_rps", "speed_mps",
+                 "rudder_rad", "shaft_rpm", "gnss_valid")
+"""The reading vector a :class:`QuietSteps` kernel gets each quiet step: the :class:`OwnShipReading` fields in
+this order (``position_m`` as east, north; ``gnss_valid`` as 1.0 or 0.0)."""
+QUIET_OUT = ("rudder_rad", "shaft_rpm", "desired_heading_rad", "desired_speed_mps", "own_east_m", "own_north_m")
+"""What a :class:`QuietSteps` kernel writes to its output vector: the :class:`Command` and the per-step part of
+the :class:`Telemetry` (``own_position_m`` as east, north)."""
+
+
+@runtime_checkable
+class QuietSteps(Protocol):
+    """Optional, for speed: a stack whose quiet steps (no radar scan, AIS report, sighting or sensor fault:
+    the observation carries only the own-ship reading) are also a compiled function.
+
+    Before a stretch of quiet steps the harness calls ``quiet_kernel()``; ``None`` means "not now" (every
+    step then goes through :meth:`Stack.step`). Otherwise it returns ``(kernel, state)``: ``kernel`` a
+    numba ``cfunc`` of signature ``int64(float64[::1] state, float64[::1] reading, float64[::1] out)``
+    and ``state`` the stack's own array, which the kernel may change. The harness calls
+    ``kernel(state, reading, out)`` once per quiet step, with ``reading`` laid out as :data:`QUIET_READING`;
+    the kernel returns 0 with ``out`` filled as :data:`QUIET_OUT` (the step is done), or non-zero with
+    ``state`` unchanged: then the harness hands that step to :meth:`Stack.step` as usual. After the stretch
+    it calls ``quiet_done(t_s)`` with the time of the last step the kernel did, so the stack can take its
+    state back; ``step`` and ``telemetry`` are called next as usual. On quiet steps the harness records
+    ``ca_active``, ``restricted_visibility``, the tracks and the plans as the stack last reported them: a
+    stack must change them only in :meth:`Stack.step`. The two forms must give the same results (the
+    baseline's tests check it bit for bit); the stack never sees more than the reading.
+    """
+
+    def quiet_kernel(self) -> tuple[Any, np.ndarray] | None: ...
+
+    def quiet_done(self, t_s: float) -> None: ...

@@ -7,7 +7,8 @@ the same IEEE operations in the same order (no fastmath), so every result is the
 ``math.atan2``, ``math.sqrt`` and the float modulo of :func:`pytest_mass.interfaces.wrap_angle` are the C
 library's / Python's here too; ``math.hypot`` is not (numba calls the C library's ``hypot``, CPython 3.11 has
 its own, ``Modules/mathmodule.c`` ``vector_norm``), so :func:`py_hypot` is CPython's algorithm (Veltkamp-Dekker
-squaring, compensated sum, differential correction of the square root). NumPy's ``log`` and the BLAS products
+squaring, compensated sum, differential correction of the square root; the seam's ``cpython_hypot``, which
+the harness's kernels compile too). NumPy's ``log`` and the BLAS products
 (the Kalman filter, the DCPA variance) stay in NumPy: its SIMD ``log`` and OpenBLAS' fused multiply-adds round
 differently. ``tests/test_stack_scan_kernels.py`` keeps the former forms as oracles.
 """
@@ -22,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from pytest_mass import interfaces
-from pytest_mass.interfaces import wrap_angle
+from pytest_mass.interfaces import cpython_hypot, wrap_angle
 
 
 def drop_stale_cache(module_file: str, *compiled_in_files: str) -> None:
@@ -45,84 +46,9 @@ def drop_stale_cache(module_file: str, *compiled_in_files: str) -> None:
 
 drop_stale_cache(__file__, interfaces.__file__)
 
-_DBL_MIN = 2.2250738585072014e-308
-_VELTKAMP = 134217729.0  # 2**27 + 1
-
-
-@njit(cache=True, inline="always")
-def _sq(x):  # pragma: no cover - jit
-    """Dekker's exact product x * x as (hi, lo) (CPython 3.11 ``dl_mul`` with ``dl_split``)."""
-    t = x * _VELTKAMP
-    hi = t - (t - x)
-    lo = x - hi
-    p = hi * hi
-    q = hi * lo + lo * hi
-    z = p + q
-    return z, p - z + q + lo * lo
-
-
-@njit(cache=True, inline="always")
-def _mul_neg(h):  # pragma: no cover - jit
-    """Dekker's exact product (-h) * h as (hi, lo)."""
-    t = -h * _VELTKAMP
-    xh = t - (t + h)
-    xl = -h - xh
-    t = h * _VELTKAMP
-    yh = t - (t - h)
-    yl = h - yh
-    p = xh * yh
-    q = xh * yl + xl * yh
-    z = p + q
-    return z, p - z + q + xl * yl
-
-
-@njit(cache=True)
-def _norm2(x0, x1, mx):  # pragma: no cover - jit
-    _, e = math.frexp(mx)
-    if e < -1023:
-        return _DBL_MIN * _norm2(x0 / _DBL_MIN, x1 / _DBL_MIN, mx / _DBL_MIN)
-    scale = math.ldexp(1.0, -e)
-    csum, frac1, frac2 = 1.0, 0.0, 0.0
-    for k in range(2):
-        x = (x0 if k == 0 else x1) * scale
-        hi, lo = _sq(x)
-        s = csum + hi
-        frac2 += hi - (s - csum)
-        csum = s
-        frac1 += lo
-    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
-    hi, lo = _mul_neg(h)
-    s = csum + hi
-    frac2 += hi - (s - csum)
-    csum = s
-    frac1 += lo
-    x = csum - 1.0 + (frac1 + frac2)
-    h += x / (2.0 * h)
-    return h / scale
-
-
-@njit(cache=True)
-def py_hypot(a, b):  # pragma: no cover - jit
-    """CPython 3.11's ``math.hypot(a, b)``, bit for bit (not the C library's ``hypot``)."""
-    x0, x1 = abs(a), abs(b)
-    mx = 0.0
-    nan = False
-    if x0 != x0:
-        nan = True
-    elif x0 > mx:
-        mx = x0
-    if x1 != x1:
-        nan = True
-    elif x1 > mx:
-        mx = x1
-    if math.isinf(mx):
-        return mx
-    if nan:
-        return math.nan
-    if mx == 0.0:
-        return mx
-    return _norm2(x0, x1, mx)
-
+py_hypot = njit(cache=True)(cpython_hypot)
+"""CPython 3.11's ``math.hypot(a, b)``, bit for bit (not the C library's ``hypot``): the seam's
+:func:`pytest_mass.interfaces.cpython_hypot`, compiled for the stack's kernels."""
 
 wrap = njit(cache=True)(wrap_angle)
 """The one angle-wrap helper (:func:`pytest_mass.interfaces.wrap_angle`), compiled for the stack's kernels."""
