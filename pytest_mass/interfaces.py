@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Protocol, TypeVar, runtime_checkable
+from typing import Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -355,12 +355,13 @@ class QuietSteps(Protocol):
     the observation carries only the own-ship reading) are also a compiled function.
 
     Before a stretch of quiet steps the harness calls ``quiet_kernel()``; ``None`` means "not now" (every
-    step then goes through :meth:`Stack.step`). Otherwise it returns ``(kernel, state)``: ``kernel`` a
-    numba ``cfunc`` of signature ``int64(float64[::1] state, float64[::1] reading, float64[::1] out)``
-    and ``state`` the stack's own array, which the kernel may change. The harness calls
-    ``kernel(state, reading, out)`` once per quiet step, with ``reading`` laid out as :data:`QUIET_READING`;
-    the kernel returns 0 with ``out`` filled as :data:`QUIET_OUT` (the step is done), or non-zero with
-    ``state`` unchanged: then the harness hands that step to :meth:`Stack.step` as usual. After the stretch
+    step then goes through :meth:`Stack.step`). Otherwise it returns ``(address, state)``: ``address`` the
+    address of a C function ``int64 kernel(double *state, int64 n_state, double *reading, double *out)``
+    (a numba ``cfunc``'s ``.address``, or any compiled C function) and ``state`` the stack's own float64
+    array (contiguous), which the kernel may change. The harness calls it once per quiet step with
+    ``reading`` laid out as :data:`QUIET_READING` (11 values); the kernel returns 0 with ``out`` filled as
+    :data:`QUIET_OUT` (6 values; the step is done), or non-zero with ``state`` unchanged: then the harness
+    hands that step to :meth:`Stack.step` as usual. After the stretch
     it calls ``quiet_done(t_s)`` with the time of the last step the kernel did, so the stack can take its
     state back; ``step`` and ``telemetry`` are called next as usual. On quiet steps the harness records
     ``ca_active``, ``restricted_visibility``, the tracks and the plans as the stack last reported them: a
@@ -368,6 +369,6 @@ class QuietSteps(Protocol):
     baseline's tests check it bit for bit); the stack never sees more than the reading.
     """
 
-    def quiet_kernel(self) -> tuple[Any, np.ndarray] | None: ...
+    def quiet_kernel(self) -> tuple[int, np.ndarray] | None: ...
 
     def quiet_done(self, t_s: float) -> None: ...
