@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import carray, cfunc, njit, types
 
 from pytest_mass import interfaces
 
@@ -331,6 +331,44 @@ def step(X, P, S_route, S_reroute, pos, sog, cog, hdg, yr, spd, t, gnss_ok, shaf
         return 1, psi_d, u_d, psi_goal, math.nan, math.nan
     rudder, rpm, psi_g, psi_ref = control(X, P, psi_d, u_d, is_heading, shaft_rpm)
     return 0, rudder, rpm, psi_g, psi_ref, u_d
+
+
+Q_NX, Q_NP, Q_NROUTE, Q_NREROUTE, Q_TARGETS, Q_LAST_SCAN, Q_PERIOD, Q_LAST_TICK, Q_GUIDANCE, Q_DESIRED, Q_SPEED = range(11)
+Q_HEADER = 11
+"""The quiet-step state (``BaselineStack.quiet_kernel``): this header, then X, P, the route's and the reroute's
+segment tables (row-major, 8 columns)."""
+
+
+_dbl = types.CPointer(types.float64)
+
+
+@cfunc(types.int64(_dbl, types.int64, _dbl, _dbl), cache=True)
+def quiet_step(state_p, n_state, reading_p, out_p):  # noqa: ANN001, ANN201 - numba
+    """``BaselineStack.step`` on a quiet step (pytest_mass.interfaces.QuietSteps): 1 (state unchanged) when the
+    AIS fusion's tracking cycle is due (``AisFusion.tick_due``) or the line to the goal must be tested on the
+    chart, else :func:`step` and 0."""
+    state, reading, out = carray(state_p, (n_state,)), carray(reading_p, (11,)), carray(out_p, (6,))
+    t = reading[0]
+    if state[Q_TARGETS] != 0.0 and not (t - state[Q_LAST_SCAN] < 1.5 * state[Q_PERIOD]) \
+            and not (t - state[Q_LAST_TICK] < state[Q_PERIOD]):
+        return 1
+    nx, n_p = int(state[Q_NX]), int(state[Q_NP])
+    a = Q_HEADER + nx + n_p
+    b = a + 8 * int(state[Q_NROUTE])
+    X = state[Q_HEADER:Q_HEADER + nx]
+    P = state[Q_HEADER + nx:a]
+    S_route = state[a:b].reshape((int(state[Q_NROUTE]), 8))
+    S_reroute = state[b:b + 8 * int(state[Q_NREROUTE])].reshape((int(state[Q_NREROUTE]), 8))
+    before = X.copy()
+    code, rudder, rpm, psi_g, psi_ref, u_d = step(X, P, S_route, S_reroute, reading[1:3], reading[3], reading[4],
+                                                  reading[5], reading[6], reading[7], t, reading[10] != 0.0,
+                                                  reading[9])
+    if code != 0:
+        X[:] = before
+        return 1
+    out[0], out[1], out[2], out[3], out[4], out[5] = rudder, rpm, psi_ref, u_d, X[EAST], X[NORTH]
+    state[Q_GUIDANCE], state[Q_DESIRED], state[Q_SPEED] = psi_g, psi_ref, u_d
+    return 0
 
 
 # ----------------------------------------------------------------------------------------- the Python side
