@@ -183,7 +183,8 @@ class _FormerAis(AisSimulator):
 
     def __init__(self, transponders, geo, rng, params=None):
         super().__init__(transponders, geo, rng, params)
-        self._to_lonlat_point = geo.to_lonlat_point  # the frame's own point conversion
+        # the frame's own point conversion (a user's callable: the receiver's one-point wrapper of it)
+        self._to_lonlat_point = geo.to_lonlat_point if isinstance(geo, LocalFrame) else self._to_lonlat_point
 
     def _schedule(self, t, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s, own_position_m, courses_rad):
         """The schedule (its kernel, tested above; a scratch count and decay) and then the former transmission."""
@@ -204,21 +205,26 @@ class _FormerAis(AisSimulator):
                            courses_rad)
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_transmission_kernel_is_the_former_float_loop(seed: int) -> None:
+@pytest.mark.parametrize(("seed", "origin", "user_geo"), [*((s, (29.3, -94.8), False) for s in range(5)),
+                                                        (5, (0.0, 0.0), False), (6, (0.0, 0.0), True),
+                                                        (7, (-33.9, 151.2), True)])
+def test_transmission_kernel_is_the_former_float_loop(seed: int, origin: tuple[float, float], user_geo: bool) -> None:
     """Random traffic (class A and B and off, anchored, antenna offsets, turning and accelerating, some beyond VHF
     range, latencies overlapping): every received report and the generators, biases and counts equal the former
-    loop's, bit for bit."""
+    loop's, bit for bit; also about the origin (0, 0), where latitudes and longitudes round to zero from both
+    sides (a rounded -0.0 must be 0.0 as Python's ``float(round(x))`` gives), and with a user's lon/lat callable
+    (converted per report in Python, not in the reports' kernel)."""
     g = np.random.default_rng(seed)
     k = int(g.integers(1, 25))
     tx = [AisTransponder(211_000_000 + j, str(g.choice(["class_a", "class_a", "class_b", "none"])),
                          int(g.choice([0, 0, 1, 5])), None if g.random() < 0.7 else bool(g.random() < 0.5),
                          (float(g.normal(0, 20)), float(g.normal(0, 5)))) for j in range(k)]
     params = AisParams(slot_loss_prob=0.2, latency_max_s=3.0)
-    frame = LocalFrame(29.3, -94.8)
-    new = AisSimulator(tx, frame, np.random.default_rng(seed), params)
-    old = _FormerAis(tx, frame, np.random.default_rng(seed), params)
-    pos0 = g.normal(0.0, 1.0, (k, 2)) * g.choice([100.0, 5000.0, 40000.0], (k, 1))
+    frame = LocalFrame(*origin)
+    geo = frame.to_lonlat if user_geo else frame
+    new = AisSimulator(tx, geo, np.random.default_rng(seed), params)
+    old = _FormerAis(tx, geo, np.random.default_rng(seed), params)
+    pos0 = g.normal(0.0, 1.0, (k, 2)) * g.choice([0.05, 100.0, 5000.0, 40000.0], (k, 1))
     hdg0, yaw = g.uniform(0, 2 * np.pi, k), g.normal(0.0, 0.01, k)
     spd0 = g.uniform(0.0, 14.0, k)
     own = g.normal(0.0, 100.0, 2)
@@ -275,3 +281,45 @@ def test_compiled_point_conversion_is_the_math_form(origin) -> None:
         lat, dlon = _tm_inverse_math(e, n + frame._y0_m)
         ref.append((math.degrees(dlon + frame._lon0_rad), math.degrees(lat)))
     assert [(a.hex(), b.hex()) for a, b in got] == [(a.hex(), b.hex()) for a, b in ref]
+
+
+def _former_report_values(t, i, east, north, sog_kn, cog, hdg, latency, yaw_rates, class_a, sends_heading, point):
+    """The former per-report float expressions of ``AisSimulator._transmit`` (session 5), verbatim."""
+    cog_deg = math.degrees(wrap_angle(cog, 0.0))
+    hdg_deg = math.degrees(wrap_angle(hdg, 0.0))
+    lon, lat = point(east, north)
+    return (t + latency, _quantised_deg(lat), _quantised_deg(lon), east, north,
+            min(float(round(sog_kn * 10.0)), 1022.0) / 10.0, float(round(cog_deg * 10.0)) % 3600.0 / 10.0,
+            float(round(hdg_deg)) % 360.0 if sends_heading[i] else math.nan,
+            _quantised_rot(math.degrees(float(yaw_rates[i])) * 60.0) if class_a[i] else math.nan)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_reports_kernel_is_the_former_per_report_floats(seed: int) -> None:
+    """``ais_kernels.receive`` against the former per-report expressions on 20,000 random reports, with the edge
+    cases: positions within centimetres of the origin (0, 0) (latitudes and longitudes rounding to zero from
+    below: -0.0 must come out 0.0), courses and headings a hair below 0 or 2 pi (the wrap rounding up),
+    SOG above 102.2 kn and at rounding ties, yaw rates of zero, tiny, large and negative."""
+    from pytest_mass.sensors.ais_kernels import receive
+
+    g = np.random.default_rng(seed)
+    n, k = 20_000, 7
+    frame = LocalFrame(0.0, 0.0) if seed % 2 == 0 else LocalFrame(59.9, 10.7)
+    scale = g.choice([1e-3, 0.05, 10.0, 3e4], n)
+    fx = np.empty((7, n))
+    fx[0], fx[1] = g.normal(0.0, 1.0, (2, n)) * scale
+    fx[4] = np.where(g.random(n) < 0.1, g.integers(0, 2000, n) / 20.0 + 0.05, g.uniform(0.0, 120.0, n))
+    fx[5] = np.where(g.random(n) < 0.2, g.choice([-1e-17, 2 * np.pi - 1e-16, 0.0, -0.0], n), g.uniform(-7, 14, n))
+    fx[6] = g.uniform(0.2, 1.0, n)
+    cogs = np.where(g.random(n) < 0.2, g.choice([-1e-17, -0.0, 0.0, np.pi, -np.pi], n), g.uniform(-np.pi, np.pi, n))
+    ids = g.integers(0, k, n)
+    yaw = np.array([0.0, 1e-9, -1e-4, 0.003, -0.05, 2.0, -0.0])
+    class_a = np.array([True, True, False, True, True, False, True])
+    heading = np.array([True, False, True, True, False, True, True])
+    t = float(g.uniform(0, 1e4))
+    got = receive(t, ids, fx, cogs, yaw, class_a, heading, True, frame._lon0_rad, frame._y0_m, 2.0).T.tolist()
+    want = [_former_report_values(t, int(ids[m]), *fx[:2, m].tolist(), float(fx[4, m]), float(cogs[m]),
+                                  float(fx[5, m]), float(fx[6, m]), yaw, class_a, heading, frame.to_lonlat_point)
+            for m in range(n)]
+    differ = [(m, got[m], want[m]) for m in range(n) if repr(tuple(got[m])) != repr(want[m])]
+    assert differ == []

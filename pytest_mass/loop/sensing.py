@@ -138,6 +138,9 @@ class SensorSuite:
             self.lookout = Lookout.from_weather(weather, target_heights_m(scenario), np.random.default_rng(look_ss),
                                                 cfg.lookout)
         self._ais_due = self.ais.next_due_s() if self.ais is not None else math.inf
+        self._read = self.own.read_floats  # the per-step reading, bound once
+        self._faults_any = self.faults.any
+        self._scan_due_s = self.radar.next_scan_s - 1e-9  # Radar.scan_due(t) is t >= this
         self._look_due = self.lookout.next_look_s if self.lookout is not None else math.inf
         self.scans: list[RadarScan] = []
         self.ais_rows: list[ais_mod.AisReception] = []
@@ -145,21 +148,23 @@ class SensorSuite:
 
     def observe(self, i: int, t: float, east_m: float, north_m: float, h: float, s: float, cog: float, r: float,
                 u: float, rud: float, rpm: float, roll: float) -> Observation:
-        """The observation of step ``i`` at time ``t`` from the true own-ship state (floats). Called once
-        per step from step 0 on: the GNSS column of the trace is filled in by :meth:`record`."""
-        reading = self.own.read(t, (east_m, north_m), h, s, cog, r, u, rud, rpm)
+        """The observation of step ``i`` at time ``t`` from the true own-ship state (Python floats). Called
+        once per step from step 0 on: the GNSS column of the trace is filled in by :meth:`record`. Most steps
+        this is the own-ship reading and three float comparisons (radar, AIS, lookout not due)."""
+        reading = self._read(t, east_m, north_m, h, s, cog, r, u, rud, rpm)
         faults = self.faults
-        if faults.any:
+        if self._faults_any:
             reading = faults.own(t, reading)
         detections = None
-        radar = self.radar
         pos = None  # the position as an array, only on the steps that need one
-        if radar.scan_due(t):
+        if t >= self._scan_due_s:  # Radar.scan_due(t)
+            radar = self.radar
             pos = np.array((east_m, north_m))
             scan = radar.scan(t, pos, h, np.array([s * math.sin(cog), s * math.cos(cog)]), self._pos[:, i],
                               self._hdg[:, i], self._vel[:, i], self._tr.target_length_m, self._tr.target_beam_m,
                               own_roll_rad=roll)
-            if not (faults.any and faults.radar_out(t)):
+            self._scan_due_s = radar.next_scan_s - 1e-9
+            if not (self._faults_any and faults.radar_out(t)):
                 detections = scan.detections
                 self.scans.append(scan)
         ais: tuple[AisReport, ...] = ()
@@ -168,7 +173,7 @@ class SensorSuite:
         sightings: tuple[Sighting, ...] = ()
         if t >= self._look_due:
             sightings = self._look(i, t, np.array((east_m, north_m)) if pos is None else pos)
-        if faults.any:  # the position after the faults (without faults, the GNSS fixes are the column)
+        if self._faults_any:  # the position after the faults (without faults, the GNSS fixes are the column)
             self._tr.gnss_position_m[i] = reading.position_m
         return Observation(t, reading, detections, ais, sightings)
 

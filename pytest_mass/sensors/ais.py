@@ -32,8 +32,8 @@ import numpy as np
 from pyais import decode as _pyais_decode
 from pyais import encode_dict as _pyais_encode
 
-from pytest_mass.interfaces import AisReport, wrap_angle
-from pytest_mass.sensors.ais_kernels import fixes, schedule
+from pytest_mass.interfaces import AisReport
+from pytest_mass.sensors.ais_kernels import fixes, receive, schedule
 from pytest_mass.world.geo import LocalFrame
 
 KN_MPS = 1852.0 / 3600.0  # one knot in m/s
@@ -180,6 +180,10 @@ def _quantised_rot(rot_deg_min: float) -> float:
     return math.copysign(float(round(q * q)), rot_deg_min) * (code > 0)
 
 
+def _t_rx(received: AisReception) -> float:
+    return received.report.t_rx_s
+
+
 def _quantised_deg(deg: float) -> float:
     """:func:`quantise_latlon_deg` of one float (``round`` is round-half-even like ``np.rint``)."""
     return round(deg * LATLON_UNITS_PER_DEG) / LATLON_UNITS_PER_DEG
@@ -220,8 +224,14 @@ class AisSimulator:
         self._phased = False  # the random phase of the first report is drawn
         self._pending: list[AisReception] = []
         self.transmitted = np.zeros(k, dtype=np.int64)  # reports sent per target (before losses)
-        self._static = tuple((int(t.mmsi), t.ais_class, t.ais_class == "class_a", int(t.nav_status), t.sends_heading)
-                             for t in self.transponders)
+        # per target: what every report of it carries (message 1 for class A, 18 with status 15 for class B)
+        self._report_static = tuple((int(t.mmsi), t.ais_class, 1 if t.ais_class == "class_a" else 18,
+                                     int(t.nav_status) if t.ais_class == "class_a" else 15) for t in self.transponders)
+        self._sends_heading = np.array([t.sends_heading for t in self.transponders], dtype=bool)
+        # a LocalFrame's point conversion runs inside the reports' kernel (its projection constants); another
+        # callable is called per heard report
+        self._lonlat = None if isinstance(geo, LocalFrame) else self._to_lonlat_point
+        self._lonlat_args = (geo._lon0_rad, geo._y0_m, 2.0) if isinstance(geo, LocalFrame) else (0.0, 0.0, 2.0)
 
     def next_due_s(self) -> float:
         """Earliest time at which :meth:`step` can do anything (a schedule check or a pending report);
@@ -293,7 +303,8 @@ class AisSimulator:
         generator calls (``Generator.normal`` is ``0 + sigma z`` and ``uniform`` ``lo + (hi - lo) u``, element
         by element from the same stream). The arithmetic of all due targets is one kernel
         (:func:`pytest_mass.sensors.ais_kernels.fixes`) between NumPy's exp and arctan2 (whose last bits can
-        differ from libm's); only the heard reports' quantisation and objects are Python (issue 19).
+        differ from libm's), and the heard reports' lon/lat and quantisation another
+        (:func:`~pytest_mass.sensors.ais_kernels.receive`); only their objects are Python (issue 19).
         """
         p, rng, n = self.params, self._rng, due.size
         z = rng.standard_normal(7 * n)
@@ -308,26 +319,19 @@ class AisSimulator:
                           p.slot_loss_prob, p.latency_min_s, p.latency_max_s - p.latency_min_s)
         if not heard.size:
             return
-        cogs = np.arctan2(fx[2], fx[3]).tolist()
-        easts, norths, _, _, sogs, hdgs_noisy, latencies = fx.tolist()
+        rows = receive(t, heard, fx, np.arctan2(fx[2], fx[3]), np.asarray(yaw_rates_rad_s, dtype=float),
+                       self._class_a, self._sends_heading, self._lonlat is None, *self._lonlat_args).tolist()
         utc_second = int(math.floor(t + p.utc_offset_s)) % 60
-        for i, cog, east, north, sog_kn, hdg, latency in zip(heard.tolist(), cogs, easts, norths, sogs, hdgs_noisy,
-                                                             latencies, strict=True):
-            # (a float's wrap_angle maps a rounded-up 2 pi to 0 where an array's keeps it: equal once quantised)
-            cog_deg = math.degrees(wrap_angle(cog, 0.0))
-            hdg_deg = math.degrees(wrap_angle(hdg, 0.0))
-            mmsi, ais_class, class_a, nav_status, sends_heading = self._static[i]
-            lon, lat = self._to_lonlat_point(east, north)  # only for the reports we hear
-            self._pending.append(AisReception(AisReport(
-                t_tx_s=t, t_rx_s=t + latency, mmsi=mmsi, ais_class=ais_class,
-                msg_type=1 if class_a else 18, nav_status=nav_status if class_a else 15,
-                lat_deg=_quantised_deg(lat), lon_deg=_quantised_deg(lon), east_m=east, north_m=north,
-                sog_kn=min(float(round(sog_kn * 10.0)), 1022.0) / 10.0,
-                cog_deg=float(round(cog_deg * 10.0)) % 3600.0 / 10.0,
-                heading_deg=float(round(hdg_deg)) % 360.0 if sends_heading else math.nan,
-                rot_deg_min=_quantised_rot(math.degrees(float(yaw_rates_rad_s[i])) * 60.0) if class_a else math.nan),
-                i, utc_second))
-        self._pending.sort(key=lambda r: r.report.t_rx_s)
+        pending, static, point = self._pending, self._report_static, self._lonlat
+        for i, t_rx, lat, lon, east, north, sog, cog, hdg, rot in zip(heard.tolist(), *rows, strict=True):
+            mmsi, ais_class, msg_type, nav_status = static[i]
+            if point is not None:  # a user's lon/lat callable: one point per heard report
+                lon, lat = point(east, north)
+                lat, lon = _quantised_deg(lat), _quantised_deg(lon)
+            pending.append(AisReception(AisReport(t, t_rx, mmsi, ais_class, msg_type, nav_status, lat, lon, east,
+                                                  north, sog, cog, hdg, rot), i, utc_second))
+        if len(pending) > 1:
+            pending.sort(key=_t_rx)
 
 
 # --------------------------------------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The AIS receiver's kernels (numba): every target's reporting interval, the schedule check and the due targets
 of one call of :meth:`pytest_mass.sensors.ais.AisSimulator.step`; the due targets' fixes (GNSS bias, antenna
-position, velocity, heading, reception) of ``AisSimulator._transmit`` (:func:`decay_args`, :func:`fixes`).
+position, velocity, heading, reception) of ``AisSimulator._transmit`` (:func:`decay_args`, :func:`fixes`), and
+the heard reports' values as AIS sends them (:func:`receive`: lon/lat, quantisation).
 
 Bit-identical to the NumPy formulation it replaces (``AisSimulator.intervals_s`` and the schedule update
 of ``AisSimulator._schedule``; the intervals are ITU-R M.1371-5 Annex 1 Table 1, see
@@ -8,7 +9,9 @@ of ``AisSimulator._schedule``; the intervals are ITU-R M.1371-5 Annex 1 Table 1,
 ``np.minimum``'s NaN rule), in the order of the NumPy expressions; ``np.degrees`` is NumPy's
 ``x * (180 / pi)``. With a hundred targets the NumPy form cost some twenty array calls per step
 (issue 19); the kernel is one call. The fixes are the former per-target float loop (tests/test_ais_schedule.py
-keeps it as the oracle): libm's sin, cos, hypot and radians in both; NumPy's exp and arctan2 stay outside.
+keeps it as the oracle): libm's sin, cos, hypot and radians in both; NumPy's exp and arctan2 stay outside. The
+reports' values are the former per-report floats (oracle in the same file): ``geo.lonlat_point`` compiled in,
+Python's ``round`` as ``np.rint`` (plus 0.0: no rounded -0.0), Python's float ``%``, ``x * (180 / pi)`` for degrees.
 """
 
 from __future__ import annotations
@@ -17,6 +20,15 @@ import math
 
 import numpy as np
 from numba import njit
+
+from pytest_mass.interfaces import wrap_angle
+from pytest_mass.world import geo as _geo_module
+from pytest_mass.world.geo import lonlat_point
+from pytest_mass.world.numba_cache import drop_stale_kernel_cache
+
+# receive() compiles interfaces.wrap_angle and geo.lonlat_point into itself (see numba_cache)
+drop_stale_kernel_cache(__file__, wrap_angle.__code__.co_filename, _geo_module.__file__)
+_wrap = njit(wrap_angle)  # the project's one angle-wrap helper, compiled (its float form: tests/test_perstep_forms.py)
 
 # ITU-R M.1371-5 Annex 1 Table 1, seconds (the values of pytest_mass.sensors.ais)
 _A_ANCHORED_S = 180.0
@@ -28,7 +40,8 @@ _A_FAST_S = 2.0
 _B_SLOW_S = 180.0
 _B_S = 30.0
 _KN_MPS = 1852.0 / 3600.0
-_RAD2DEG = 180.0 / math.pi  # NumPy's degrees(x) = x * (180 / pi)
+_RAD2DEG = 180.0 / math.pi  # NumPy's degrees(x) = x * (180 / pi), and CPython's math.degrees
+_LATLON_UNITS_PER_DEG = 600_000.0  # 1/10000 min (pytest_mass.sensors.ais.LATLON_UNITS_PER_DEG)
 
 
 @njit(cache=True)
@@ -151,3 +164,54 @@ def fixes(due, decay, z, u, bias, bias_t_s, t, headings, courses, speeds, positi
         out[6, h] = lat_lo + lat_range * u[n + j]
         h += 1
     return out[:, :h].copy(), ids[:h].copy()
+
+
+@njit(cache=True)
+def _round(x):
+    """``float(round(x))`` of Python for a finite float: round half to even, and a rounded -0.0 is 0.0 (an int
+    has no sign); ``np.rint`` keeps the sign."""
+    return np.rint(x) + 0.0
+
+
+@njit(cache=True)
+def receive(t, ids, fx, cogs, yaw_rates, class_a, sends_heading, lonlat, lon0_rad, y0_m, two):
+    """The heard reports' values as AIS sends them (the former per-report float loop of ``AisSimulator._transmit``,
+    tests/test_ais_schedule.py): rows (9, h) reception time t + latency, latitude and longitude on the 1/10000 min
+    grid (when ``lonlat``: :func:`pytest_mass.world.geo.lonlat_point` of the frame ``lon0_rad``, ``y0_m``; else
+    NaN, the caller converts), east, north, SOG (0.1 kn, at most 102.2), COG (0.1 deg), heading (1 deg; NaN
+    without a heading sensor) and ROT (class A: ``ais._quantised_rot``; else NaN). ``fx`` and ``ids`` are
+    :func:`fixes`' output, ``cogs`` NumPy's arctan2 of its velocities. Python's ``float(round(x))`` is
+    :func:`_round`; ``%`` of floats is Python's in numba; ``min(a, b)`` keeps ``a`` unless ``b < a``."""
+    h = ids.size
+    out = np.empty((9, h))
+    for m in range(h):
+        i = ids[m]
+        east = fx[0, m]
+        north = fx[1, m]
+        out[0, m] = t + fx[6, m]
+        if lonlat:
+            lon, lat = lonlat_point(east, north + y0_m, lon0_rad, two)
+            out[1, m] = _round(lat * _LATLON_UNITS_PER_DEG) / _LATLON_UNITS_PER_DEG
+            out[2, m] = _round(lon * _LATLON_UNITS_PER_DEG) / _LATLON_UNITS_PER_DEG
+        else:
+            out[1, m] = np.nan
+            out[2, m] = np.nan
+        out[3, m] = east
+        out[4, m] = north
+        sog = _round(fx[4, m] * 10.0)
+        out[5, m] = (1022.0 if sog > 1022.0 else sog) / 10.0
+        cog_deg = _wrap(cogs[m], 0.0) * _RAD2DEG
+        out[6, m] = _round(cog_deg * 10.0) % 3600.0 / 10.0
+        if sends_heading[i]:
+            out[7, m] = _round(_wrap(fx[5, m], 0.0) * _RAD2DEG) % 360.0
+        else:
+            out[7, m] = np.nan
+        if class_a[i]:
+            rot = yaw_rates[i] * _RAD2DEG * 60.0
+            code = _round(4.733 * math.sqrt(abs(rot)))
+            code = 126.0 if code > 126.0 else code
+            q = code / 4.733
+            out[8, m] = math.copysign(_round(q * q), rot) * (1.0 if code > 0 else 0.0)
+        else:
+            out[8, m] = np.nan
+    return out

@@ -102,6 +102,14 @@ class OwnShipSensors:
     def read(self, t_s: float, position_m, heading_rad: float, sog_mps: float, cog_rad: float,
              yaw_rate_rps: float, speed_mps: float, rudder_rad: float, shaft_rpm: float) -> OwnShipReading:
         """One reading at ``t_s`` (``position_m``: [east, north]). GNSS values are refreshed every ``gnss_period_s``."""
+        return self.read_floats(float(t_s), float(position_m[0]), float(position_m[1]), float(heading_rad),
+                                float(sog_mps), float(cog_rad), float(yaw_rate_rps), float(speed_mps),
+                                float(rudder_rad), float(shaft_rpm))
+
+    def read_floats(self, t_s: float, east_m: float, north_m: float, heading_rad: float, sog_mps: float,
+                    cog_rad: float, yaw_rate_rps: float, speed_mps: float, rudder_rad: float,
+                    shaft_rpm: float) -> OwnShipReading:
+        """:meth:`read` of Python floats (the sensor suite's per-step call: no conversions)."""
         k = self._k
         try:
             z = self._noise[k]
@@ -111,20 +119,21 @@ class OwnShipSensors:
             z = self._noise[0]
         self._k = k + 1
         if t_s >= self._fix_due_s:
-            self._fix(t_s, position_m, sog_mps, cog_rad, z)
+            self._fix(t_s, east_m, north_m, sog_mps, cog_rad, z)
         _, _, _, _, z_gyro, z_rate, z_log, z_rudder, z_rpm = z
-        return OwnShipReading(float(t_s), self._fix_pos.copy(), self._fix_sog, self._fix_cog,
-                              float(wrap_angle(heading_rad + z_gyro, 0.0)), float(yaw_rate_rps + z_rate),
-                              float(speed_mps + z_log), float(rudder_rad + z_rudder), float(shaft_rpm + z_rpm))
+        return OwnShipReading(t_s, self._fix_pos.copy(), self._fix_sog, self._fix_cog,
+                              wrap_angle(heading_rad + z_gyro, 0.0), yaw_rate_rps + z_rate, speed_mps + z_log,
+                              rudder_rad + z_rudder, shaft_rpm + z_rpm)
 
-    def _fix(self, t_s: float, position_m, sog_mps: float, cog_rad: float, z: tuple[float, ...]) -> None:
+    def _fix(self, t_s: float, east_m: float, north_m: float, sog_mps: float, cog_rad: float,
+             z: tuple[float, ...]) -> None:
         """A new GNSS fix (position, SOG, COG) from the true values and this read's noise row ``z``."""
         c = self.config
         self._next_fix_s = (t_s if self._next_fix_s == -math.inf else self._next_fix_s) + c.gnss_period_s
         if self._next_fix_s <= t_s:  # a long gap between calls
             self._next_fix_s = t_s + c.gnss_period_s
         self._fix_due_s = self._next_fix_s - 1e-9
-        self._fix_pos = np.array([position_m[0] + z[0], position_m[1] + z[1]])
+        self._fix_pos = np.array([east_m + z[0], north_m + z[1]])
         self._fix_sog = float(abs(sog_mps + z[2]))
         s_cog = math.hypot(self._cog, c.sog_sigma_mps / max(abs(sog_mps), 1e-3))
         self._fix_cog = float(wrap_angle(cog_rad + min(s_cog, math.pi) * z[3], 0.0))

@@ -243,6 +243,11 @@ class Radar:
         self._clutter_sigmas = (0.0, 0.0, 0.0)
 
     # -- scheduling
+    @property
+    def next_scan_s(self) -> float:
+        """Time of the next scan (:meth:`scan_due` is ``t_s >= next_scan_s - 1e-9``)."""
+        return self._next_scan_s
+
     def scan_due(self, t_s: float) -> bool:
         """True when a scan is due at ``t_s`` (every scan_period_s, first at t = 0)."""
         return t_s >= self._next_scan_s - 1e-9
