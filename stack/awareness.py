@@ -42,7 +42,7 @@ import numpy as np
 
 from pytest_mass.interfaces import wrap_angle
 
-from .scan_kernels import cpa_geometry, cpa_sigma
+from .situation_kernels import cpa_picture
 
 
 def cpa(p_rel_m: tuple[float, float], w_rel_mps: tuple[float, float]) -> tuple[float, float]:
@@ -290,14 +290,15 @@ class Awareness:
         """Per track: (tcpa, dcpa, range, range rate, beta, tcpa_now, dcpa_now, d_eff, -) and the class index, and
         sigma_DCPA: :func:`cpa_with_sigma` with the route velocity, :func:`cpa` with the actual one (default: the
         route velocity), the horizon distance and :func:`classify_encounter`, the same numbers as those calls
-        (``scan_kernels.cpa_geometry``; the variance ``g' P g`` as one stack of the same BLAS products)."""
+        (``situation_kernels.cpa_picture``: ``scan_kernels.cpa_geometry``, the variance ``g' P g`` by the same BLAS
+        calls, ``scan_kernels.cpa_sigma``)."""
         if not tracks:
             return ([], []), []
         X, P = stack_states(tracks) if states is None else states
         ve, vn = own_vel_mps if own_vel_mps is not None else route_vel_mps
-        out, cls, g = cpa_geometry(X, float(own_pos_m[0]), float(own_pos_m[1]), float(route_vel_mps[0]),
-                                   float(route_vel_mps[1]), float(ve), float(vn), float(own_course_rad),
-                                   float(horizon_s), _HEAD_ON_RAD, _OVERTAKING_RAD)
-        # var_m = g_m' P g_m (cpa_with_sigma's g_m @ P @ g_m: gemv, then dot, per track)
-        var_m = np.matmul(np.matmul(g[:, None, :], P), g[:, :, None])[:, 0, 0]
-        return (out.tolist(), cls.tolist()), cpa_sigma(var_m, out[:, 8].copy(), P).tolist()
+        # var_m = g_m' P g_m (cpa_with_sigma's g_m @ P @ g_m: gemv, then dot, per track), in the kernel
+        out, cls, sig = cpa_picture(np.ascontiguousarray(X, float), np.ascontiguousarray(P, float),
+                                    float(own_pos_m[0]), float(own_pos_m[1]), float(route_vel_mps[0]),
+                                    float(route_vel_mps[1]), float(ve), float(vn), float(own_course_rad),
+                                    float(horizon_s), _HEAD_ON_RAD, _OVERTAKING_RAD)
+        return (out.tolist(), cls.tolist()), sig.tolist()

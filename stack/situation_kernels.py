@@ -17,6 +17,7 @@ they replace (no fastmath, no hand loops for the products). Two details keep the
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,7 @@ from numba import njit
 
 from pytest_mass import interfaces
 
-from .scan_kernels import drop_stale_cache, py_hypot
+from .scan_kernels import cpa_geometry, cpa_sigma, drop_stale_cache, py_hypot, wrap
 
 drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")))
 
@@ -290,3 +291,35 @@ def fuse_picture(rows, t_s, P0, q, expo, xr, Pr, bound, gate, H, ids, tid_r, nex
             next_id
     out, X, P, lone, next_id = fuse_rest(xr, Pr, xs, Ps, H, pair, ids, tid_r, next_id, base, d_max, v_max)
     return status, out, X, P, lone, next_id
+
+
+# ------------------------------------------------------------------------------------------- awareness, visibility
+@njit(cache=True)
+def cpa_picture(X, P, ope, opn, rve, rvn, ve, vn, course, horizon, head_on, overtaking):  # pragma: no cover - jit
+    """``Awareness._geometry`` in one call: :func:`scan_kernels.cpa_geometry` of the tracks ``X`` (N, 4), the
+    variance ``g' P g`` of the signed miss distance (``cpa_with_sigma``'s ``g_m @ P @ g_m``: gemv, then dot) and
+    :func:`scan_kernels.cpa_sigma`. Returns the (N, 9) geometry, the (N,) class index and the (N,) sigma_DCPA."""
+    out, geo, g = cpa_geometry(X, ope, opn, rve, rvn, ve, vn, course, horizon, head_on, overtaking)
+    N = X.shape[0]
+    var_m = np.empty(N)
+    for k in range(N):
+        gk = np.ascontiguousarray(g[k])
+        var_m[k] = (gk @ np.ascontiguousarray(P[k])) @ gk
+    return out, geo, cpa_sigma(var_m, np.ascontiguousarray(out[:, 8]), P)
+
+
+@njit(cache=True)
+def sighted(rng, brg, sb, sr, gate, lo, hi):  # pragma: no cover - jit
+    """Per track (range ``rng``, bearing ``brg``): whether a sighting (bearing ``sb``, range ``sr``) matches it,
+    ``|wrap(sb - brg)| < gate`` and ``lo <= sr / max(rng, 1) <= hi`` (``VisibilityEstimator._sighted``'s exact test
+    with Python's ``max``)."""
+    out = np.zeros(rng.shape[0], np.bool_)
+    for k in range(rng.shape[0]):
+        r = 1.0 if rng[k] < 1.0 else rng[k]  # Python's max(r, 1.0): r unless 1.0 is greater (NaN stays)
+        for m in range(sb.shape[0]):
+            if abs(wrap(sb[m] - brg[k], -math.pi)) < gate:
+                q = sr[m] / r
+                if lo <= q <= hi:
+                    out[k] = True
+                    break
+    return out

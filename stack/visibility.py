@@ -38,9 +38,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pytest_mass.interfaces import Sighting, wrap_angle
+from pytest_mass.interfaces import Sighting
 
 from .scan_kernels import track_polar
+from .situation_kernels import sighted
 
 NM_M = 1852.0
 
@@ -96,14 +97,15 @@ class VisibilityEstimator:
                                 np.array([trk.P for trk in tracks], float).reshape(-1, 4, 4), own_m[0], own_m[1])
         # (track id, range, bearing) of the tracks precise enough: sqrt(max(P00, P11)) <= max_track_sigma_m
         sig, rng_m, brg = polar
-        keep = np.flatnonzero(~(sig > cfg.max_track_sigma_m)).tolist()
-        rows = list(zip([tracks[k].track_id for k in keep], rng_m[keep].tolist(), brg[keep].tolist(), strict=True))
-        sighted = self._sighted(rows)
+        keep = np.flatnonzero(~(sig > cfg.max_track_sigma_m))
+        ids = [tracks[k].track_id for k in keep.tolist()]
+        rngs = rng_m[keep]
+        hits = self._match(rngs, brg[keep]).tolist() if ids and self._sightings else [False] * len(ids)
         inside: set[int] = set()
         seen_now: list[tuple[int, float]] = []
         misses: list[tuple[int, float]] = []
-        for k, (tid, rng, _) in enumerate(rows):
-            if k in sighted:
+        for tid, rng, hit in zip(ids, rngs.tolist(), hits, strict=True):
+            if hit:
                 self._last_seen[tid] = t_s
                 seen_now.append((tid, rng))
                 if rng > cfg.clear_range_m:
@@ -123,32 +125,19 @@ class VisibilityEstimator:
         self._sightings.clear()
         return self.restricted
 
-    def _sighted(self, rows: list[tuple[int, float, float]]) -> set[int]:
-        """Indices of the ``rows`` (track id, range, bearing) that a sighting since the last call matches: bearing
-        within the gate, range within the ratio. All pairs are screened as arrays with a margin, then the
-        candidate pairs get the exact test (the scalar arithmetic, so the result is that of the plain pair loop)."""
-        if not rows or not self._sightings:
-            return set()
+    def _match(self, rng_m: np.ndarray, brg_rad: np.ndarray) -> np.ndarray:
+        """Per track (range, bearing): whether a sighting since the last call matches it, bearing within the gate
+        and range within the ratio (``situation_kernels.sighted``: the scalar test of each pair)."""
         cfg = self.config
-        gate = math.radians(cfg.bearing_gate_deg)
-        lo, hi = 1.0 / cfg.range_ratio, cfg.range_ratio
         sb = np.array([s.bearing_rad for s in self._sightings], float)
         sr = np.array([s.range_m for s in self._sightings], float)
-        rng = np.array([max(r[1], 1.0) for r in rows], float)
-        brg = np.array([r[2] for r in rows], float)
-        q = sr[None, :] / rng[:, None]
-        near = (np.abs(wrap_angle(sb[None, :] - brg[:, None])) < 1.001 * gate) & \
-            (q >= 0.999 * lo) & (q <= 1.001 * hi)
-        out = set()
-        sightings = self._sightings
-        k_prev = -1
-        pairs = zip(*(a.tolist() for a in np.nonzero(near)), strict=True)  # track by track, sightings in order
-        for k, m in pairs:
-            if k == k_prev and k in out:
-                continue
-            k_prev = k
-            _, r, b = rows[k]
-            s = sightings[m]
-            if abs(wrap_angle(s.bearing_rad - b)) < gate and lo <= s.range_m / max(r, 1.0) <= hi:
-                out.add(k)
-        return out
+        return sighted(np.ascontiguousarray(rng_m, float), np.ascontiguousarray(brg_rad, float), sb, sr,
+                       math.radians(cfg.bearing_gate_deg), 1.0 / cfg.range_ratio, cfg.range_ratio)
+
+    def _sighted(self, rows: list[tuple[int, float, float]]) -> set[int]:
+        """Indices of the ``rows`` (track id, range, bearing) that a sighting since the last call matches
+        (:meth:`_match`)."""
+        if not rows or not self._sightings:
+            return set()
+        hit = self._match(np.array([r[1] for r in rows], float), np.array([r[2] for r in rows], float))
+        return set(np.flatnonzero(hit).tolist())

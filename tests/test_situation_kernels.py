@@ -305,3 +305,77 @@ def test_fuse_with_a_non_finite_candidate_takes_the_numpy_form() -> None:
     out_old = old.fuse(_Tracker(tracks_old), 10.0)
     assert _fused_rows(out_new) == _fused_rows(out_old)
     assert {f.source for f in out_new} >= {"radar+ais"}
+
+
+# ------------------------------------------------------------------------------------------- awareness, visibility
+@pytest.mark.parametrize("n", [1, 3, 30, 100])
+def test_cpa_picture_equals_the_former_geometry_and_stacked_variance(n: int) -> None:
+    """``cpa_picture`` = the former ``Awareness._geometry``: ``cpa_geometry``, then ``g' P g`` as NumPy's stacked
+    ``matmul`` (gemv, then dot) and ``cpa_sigma``, bit for bit; also with tracks at the own velocity."""
+    from pytest_mass_baseline.awareness import _HEAD_ON_RAD, _OVERTAKING_RAD
+    from pytest_mass_baseline.scan_kernels import cpa_geometry, cpa_sigma
+    from pytest_mass_baseline.situation_kernels import cpa_picture
+
+    rng = np.random.default_rng(67 + n)
+    for _round in range(30):
+        X = rng.normal(0.0, 1.0, (n, 4)) * np.array([6000.0, 6000.0, 5.0, 5.0])
+        P = np.array([_spd(rng, 4, float(rng.lognormal(1.0, 1.5))) for _ in range(n)]).reshape(n, 4, 4)
+        args = (float(rng.uniform(-1e3, 1e3)), float(rng.uniform(-1e3, 1e3)), float(rng.normal(0, 5)),
+                float(rng.normal(0, 5)), float(rng.normal(0, 5)), float(rng.normal(0, 5)),
+                float(rng.uniform(-4, 4)), float(rng.choice([math.inf, 300.0])), _HEAD_ON_RAD, _OVERTAKING_RAD)
+        X[0, 2:] = args[2:4]  # zero relative speed: the low-speed sigma
+        out, cls, g = cpa_geometry(X, *args)
+        var_m = np.matmul(np.matmul(g[:, None, :], P), g[:, :, None])[:, 0, 0]
+        sig = cpa_sigma(var_m, out[:, 8].copy(), P)
+        out2, cls2, sig2 = cpa_picture(X, P, *args)
+        assert _same(out, out2) and _same(cls, cls2) and _same(sig, sig2)
+
+
+def _sighted_former(rows, sightings, cfg) -> set[int]:
+    """``VisibilityEstimator._sighted`` of session 5: the array screen with a margin, then the exact pair test."""
+    from pytest_mass.interfaces import wrap_angle
+
+    if not rows or not sightings:
+        return set()
+    gate = math.radians(cfg.bearing_gate_deg)
+    lo, hi = 1.0 / cfg.range_ratio, cfg.range_ratio
+    sb = np.array([s.bearing_rad for s in sightings], float)
+    sr = np.array([s.range_m for s in sightings], float)
+    rng = np.array([max(r[1], 1.0) for r in rows], float)
+    brg = np.array([r[2] for r in rows], float)
+    q = sr[None, :] / rng[:, None]
+    near = (np.abs(wrap_angle(sb[None, :] - brg[:, None])) < 1.001 * gate) & (q >= 0.999 * lo) & (q <= 1.001 * hi)
+    out = set()
+    for k, m in zip(*(a.tolist() for a in np.nonzero(near)), strict=True):
+        _, r, b = rows[k]
+        s = sightings[m]
+        if abs(wrap_angle(s.bearing_rad - b)) < gate and lo <= s.range_m / max(r, 1.0) <= hi:
+            out.add(k)
+    return out
+
+
+def test_sighted_equals_the_former_screen_and_pair_test_at_the_gates() -> None:
+    from pytest_mass_baseline.visibility import VisibilityConfig, VisibilityEstimator
+
+    from pytest_mass.interfaces import Sighting
+
+    rng = np.random.default_rng(68)
+    cfg = VisibilityConfig()
+    gate = math.radians(cfg.bearing_gate_deg)
+    n_hit = 0
+    for _round in range(200):
+        n_t, n_s = int(rng.integers(1, 40)), int(rng.integers(1, 12))
+        rows = [(k + 1, float(rng.choice([rng.uniform(0.0, 9000.0), rng.uniform(0.0, 2.0)])),
+                 float(rng.uniform(-math.pi, math.pi))) for k in range(n_t)]
+        sightings = []
+        for _ in range(n_s):
+            _, r, b = rows[int(rng.integers(0, n_t))]
+            db = gate * float(rng.choice([0.0, 1.0 - 1e-15, 1.0, 1.0 + 1e-15, rng.uniform(-1.5, 1.5)]))
+            f = float(rng.choice([1.0, cfg.range_ratio, 1.0 / cfg.range_ratio, rng.uniform(0.2, 3.0)]))
+            sightings.append(Sighting(0.0, float(b + db + rng.choice([0.0, 2 * math.pi])), max(r, 1.0) * f))
+        est = VisibilityEstimator(cfg)
+        est.ingest(sightings)
+        got = est._sighted(rows)
+        assert got == _sighted_former(rows, sightings, cfg)
+        n_hit += len(got)
+    assert n_hit > 100
