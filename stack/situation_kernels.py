@@ -43,6 +43,17 @@ def ais_states(rows, t_s, P0, q, expo):  # pragma: no cover - jit
     P = np.empty((A, 4, 4))
     F = np.eye(4)
     Q = np.empty((4, 4))
+    # P0 diagonal (+0.0 off it) with finite non-negative entries: F @ P0 has one non-zero term per entry, F_ij P0_jj,
+    # and exact +0 terms, so BLAS gives F_ij * P0_jj whatever its order or fused multiply-adds
+    dg = np.empty(4)
+    diag = True
+    for i in range(4):
+        dg[i] = P0[i, i]
+        if not (math.isfinite(P0[i, i]) and P0[i, i] >= 0.0):
+            diag = False
+        for j in range(4):
+            if i != j and not (P0[i, j] == 0.0 and math.copysign(1.0, P0[i, j]) > 0.0):
+                diag = False
     for k in range(A):
         d = t_s - rows[k, 2]
         d = d if (d >= 0.0 or d != d) else 0.0
@@ -52,6 +63,7 @@ def ais_states(rows, t_s, P0, q, expo):  # pragma: no cover - jit
         x[k, 3] = rows[k, 4]
         if d > 0.0:
             F[0, 2] = F[1, 3] = d
+            FP = F * dg if diag and math.isfinite(d) else F @ P0  # F @ P0 (column j of F scaled by P0_jj)
             a, b, c = d ** expo[0] / 4.0, d ** expo[1] / 2.0, d ** expo[2]
             for i in range(4):
                 for j in range(4):
@@ -59,7 +71,7 @@ def ais_states(rows, t_s, P0, q, expo):  # pragma: no cover - jit
             Q[0, 0] = Q[1, 1] = q * a
             Q[0, 2] = Q[1, 3] = Q[2, 0] = Q[3, 1] = q * b
             Q[2, 2] = Q[3, 3] = q * c
-            P[k] = (F @ P0) @ F.T + Q
+            P[k] = FP @ F.T + Q
         else:
             P[k] = P0
     return x, P
@@ -120,26 +132,58 @@ def ais_costs(xa, Pa, xr, Pr, bound, gate):  # pragma: no cover - jit
 
 
 @njit(cache=True)
+def _exact_operand(a):  # pragma: no cover - jit
+    """Whether every entry of ``a`` is finite and none is -0.0: then a product with the identity matrix is ``a``
+    itself in any BLAS (each entry is one exact product ``a_ij * 1`` plus exact +-0 terms, whatever the order or
+    the fused multiply-adds; only a -0.0 entry could come out +0.0, and inf * 0 would give NaN)."""
+    for v in a.ravel():  # noqa: SIM110 - numba has no all() of a generator
+        if not math.isfinite(v) or (v == 0.0 and math.copysign(1.0, v) < 0.0):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _is_eye(H):  # pragma: no cover - jit
+    """Whether ``H`` is the 4 x 4 identity (ones, and +0.0 elsewhere)."""
+    if H.shape[0] != 4 or H.shape[1] != 4:
+        return False
+    for i in range(4):
+        for j in range(4):
+            v = H[i, j]
+            if (i == j and v != 1.0) or (i != j and not (v == 0.0 and math.copysign(1.0, v) > 0.0)):
+                return False
+    return True
+
+
+@njit(cache=True)
 def kf_update(x, P, z, R, H):  # pragma: no cover - jit
     """``kalman.update_many`` (= ``KalmanCV.update`` per track) of N tracks with one ``H`` (m, 4): y = z - H x,
-    S = H P H' + R, K = P H' S^-1 (``solve(S, I)``: NumPy's ``inv``), x + K y and the Joseph-form P."""
+    S = H P H' + R, K = P H' S^-1 (``solve(S, I)``: NumPy's ``inv``), x + K y and the Joseph-form P. With
+    ``H = I`` the products with ``H`` are their other operand exactly where :func:`_exact_operand` holds (then not
+    computed); every other product is the BLAS call of the NumPy form."""
     N = x.shape[0]
     m = H.shape[0]
     eye_m = np.eye(m)
     eye4 = np.eye(4)
     HT = H.T
+    eye_h = _is_eye(H)
     xo = np.empty((N, 4))
     Po = np.empty((N, 4, 4))
     for k in range(N):
         xk = np.ascontiguousarray(x[k])
         Pk = np.ascontiguousarray(P[k])
         Rk = np.ascontiguousarray(R[k])
-        y = z[k] - H @ xk
-        PHT = Pk @ HT
-        S = H @ PHT + Rk
+        if eye_h and _exact_operand(xk) and _exact_operand(Pk):
+            y = z[k] - xk  # z - H x
+            PHT = Pk.copy()  # P H'
+            S = Pk + Rk  # H P H' + R
+        else:
+            y = z[k] - H @ xk
+            PHT = Pk @ HT
+            S = H @ PHT + Rk
         K = PHT @ np.linalg.solve(S, eye_m)
         xo[k] = xk + K @ y
-        I_KH = eye4 - K @ H
+        I_KH = eye4 - (K.copy() if eye_h and _exact_operand(K) else K @ H)
         Po[k] = (I_KH @ Pk) @ I_KH.T + (K @ Rk) @ K.T
     return xo, Po
 

@@ -379,3 +379,38 @@ def test_sighted_equals_the_former_screen_and_pair_test_at_the_gates() -> None:
         assert got == _sighted_former(rows, sightings, cfg)
         n_hit += len(got)
     assert n_hit > 100
+
+
+def test_identity_products_are_skipped_only_where_exact() -> None:
+    """``kf_update`` skips the products with ``H = I`` and ``ais_states`` the product ``F P0`` where the result is
+    provably the same bits; with exact zeros of either sign, an infinity, or a non-identity H the BLAS calls of the
+    NumPy form are made: the results equal ``update_many`` / the former states either way."""
+    rng = np.random.default_rng(69)
+    for _round in range(60):
+        n = int(rng.integers(1, 6))
+        x = rng.normal(0.0, 1.0, (n, 4)) * np.array([8000.0, 8000.0, 6.0, 6.0])
+        P = np.array([_spd(rng, 4, float(rng.lognormal(1.0, 1.5))) for _ in range(n)]).reshape(n, 4, 4)
+        R = np.array([np.diag(rng.uniform(1.0, 100.0, 4)) for _ in range(n)])  # +0.0 off the diagonal (AIS)
+        kind = _round % 4
+        if kind == 1:
+            P[0, 0, 1] = P[0, 1, 0] = 0.0
+            x[0, 2] = -0.0
+        elif kind == 2:
+            P[0, 1, 2] = P[0, 2, 1] = -0.0
+        elif kind == 3:
+            R[0, 0, 1] = R[0, 1, 0] = -0.0
+        z = x + rng.normal(0.0, 20.0, (n, 4))
+        xk, Pk = kf_update(x, P, z, R, H_FULL)
+        xo, Po = update_many(x, P, z, R, H_FULL)
+        assert _same(xk, xo) and _same(Pk, Po)
+    H = np.eye(4)
+    H[1, 1] = 1.0 + 2.0**-52  # not the identity: every product by BLAS
+    xk, Pk = kf_update(x, P, z, R, H)
+    xo, Po = update_many(x, P, z, R, H)
+    assert _same(xk, xo) and _same(Pk, Po)
+    rows = np.array([[100.0, 200.0, 90.0, 3.0, -4.0], [0.0, 0.0, 95.0, 0.0, 0.0]])
+    for P0 in (np.diag([100.0, 100.0, 0.09, 0.09]), np.diag([100.0, 0.0, 0.09, 0.09]),
+               np.array([[100.0, 1.0, 0, 0], [1.0, 100.0, 0, 0], [0, 0, 0.09, 0], [0, 0, 0, 0.09]])):
+        x, P = ais_states(rows, 100.0, P0, 0.05**2, CV_EXPONENTS)
+        xo, Po = _states_former(rows, 100.0, P0, 0.05)
+        assert _same(x, xo) and _same(P, Po)
