@@ -274,8 +274,9 @@ class AisSimulator:
                   own_position_m, courses_rad) -> None:
         """The schedule check at ``t`` (:func:`pytest_mass.sensors.ais_kernels.schedule`: the intervals, a
         shorter interval bringing the next report forward, the due targets) and the due targets' reports."""
-        speeds = np.asarray(speeds_mps, dtype=float)
-        yaw_rates = np.asarray(yaw_rates_rad_s, dtype=float)
+        # contiguous (a strided view of the trace's columns costs each kernel call ~1 us more per argument)
+        speeds = np.ascontiguousarray(speeds_mps, dtype=float)
+        yaw_rates = np.ascontiguousarray(yaw_rates_rad_s, dtype=float)
         if not self._phased:  # random phase: the last report was up to one interval ago
             self._phased = True
             interval = self.intervals_s(speeds, yaw_rates)
@@ -288,8 +289,7 @@ class AisSimulator:
                                                 self._interval_s, self.params.schedule_check_s, self._bias_t_s,
                                                 self.params.gnss_bias_tau_s, self.transmitted)
         if due.size:
-            self._transmit(t, due, decay, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s, own_position_m,
-                           courses_rad)
+            self._transmit(t, due, decay, positions_m, headings_rad, speeds, yaw_rates, own_position_m, courses_rad)
 
     def _transmit(self, t: float, due: np.ndarray, decay_args: np.ndarray, positions_m, headings_rad, speeds_mps,
                   yaw_rates_rad_s, own_position_m, courses_rad) -> None:
@@ -310,16 +310,16 @@ class AisSimulator:
         z = rng.standard_normal(7 * n)
         u = rng.random(2 * n)
         decay = np.exp(decay_args)
-        hdgs = np.asarray(headings_rad, dtype=float)
+        hdgs = np.ascontiguousarray(headings_rad, dtype=float)
         fx, heard = fixes(due, decay, z, u, self._bias_m, self._bias_t_s, t, hdgs,
-                          hdgs if courses_rad is None else np.asarray(courses_rad, dtype=float),
-                          np.asarray(speeds_mps, dtype=float), np.asarray(positions_m, dtype=float).reshape(-1, 2),
+                          hdgs if courses_rad is None else np.ascontiguousarray(courses_rad, dtype=float), speeds_mps,
+                          np.ascontiguousarray(positions_m, dtype=float).reshape(-1, 2),
                           self._offset_m, np.asarray(own_position_m, dtype=float).reshape(2), self._range_m,
                           p.gnss_bias_sigma_m, p.gnss_noise_sigma_m, p.velocity_sigma_mps, p.heading_sigma_deg,
                           p.slot_loss_prob, p.latency_min_s, p.latency_max_s - p.latency_min_s)
         if not heard.size:
             return
-        rows = receive(t, heard, fx, np.arctan2(fx[2], fx[3]), np.asarray(yaw_rates_rad_s, dtype=float),
+        rows = receive(t, heard, fx, np.arctan2(fx[2], fx[3]), yaw_rates_rad_s,
                        self._class_a, self._sends_heading, self._lonlat is None, *self._lonlat_args).tolist()
         utc_second = int(math.floor(t + p.utc_offset_s)) % 60
         pending, static, point = self._pending, self._report_static, self._lonlat

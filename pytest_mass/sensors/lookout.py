@@ -142,7 +142,7 @@ class Lookout:
         p, rng = self.params, self._rng
         nxt = self._next_look_s + p.look_period_s
         self._next_look_s = nxt if nxt > t else t + p.look_period_s
-        tp = np.asarray(target_positions_m, dtype=float).reshape(-1, 2)
+        tp = np.ascontiguousarray(target_positions_m, dtype=float).reshape(-1, 2)  # a kernel argument
         k = tp.shape[0]
         u = rng.random(k)
         z = rng.standard_normal(2 * k)

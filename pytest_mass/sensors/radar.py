@@ -320,12 +320,13 @@ class Radar:
         p = self.profile
         self._scan_count += 1
         self._next_scan_s = t_s + p.scan_period_s
+        # contiguous copies of the targets' columns (a strided view of the trace costs each kernel call ~1 us more)
         own = np.asarray(own_position_m, float).reshape(2)
         vown = np.asarray(own_velocity_mps, float).reshape(2)
-        tp = np.asarray(target_position_m, float).reshape(-1, 2)
+        tp = np.ascontiguousarray(target_position_m, float).reshape(-1, 2)
         k = tp.shape[0]
-        th = np.asarray(target_heading_rad, float).reshape(k)
-        tv = np.asarray(target_velocity_mps, float).reshape(k, 2)
+        th = np.ascontiguousarray(target_heading_rad, float).reshape(k)
+        tv = np.ascontiguousarray(target_velocity_mps, float).reshape(k, 2)
         tl = np.asarray(target_length_m, float).reshape(k)
         tb = np.asarray(target_beam_m, float).reshape(k)
         self._history(k)
