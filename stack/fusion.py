@@ -45,11 +45,11 @@ from .track_kernels import (
     I_ID,
     I_MISSES,
     I_NHIST,
-    apply_scan,
-    gate_assign,
-    initiation_gate,
+    apply_pairs,
+    initiate,
     predict_all,
     start_tracks,
+    track_scan,
     update_detection,
 )
 
@@ -191,6 +191,7 @@ class _Measurements:
     beta: np.ndarray  # (D,) clutter density at the detection's range (1/m^2)
     amp: np.ndarray  # (D,) amplitude log-likelihood ratio
     assigned: np.ndarray  # (D,) bool, used by a track this scan
+    sv2: np.ndarray  # (D,) sig_v ** 2 (Python's power) where the velocity is usable, else 0
 
 
 _H_POS = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
@@ -276,12 +277,16 @@ class Tracker:
         self._lost: list[Track] = []
         self._lost_t: float | None = None
         self._cv_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        # the tracks' states (self.tracks[k] is row k), and the scan's predicted x and P
+        # the tracks' states (self.tracks[k] is row k)
         self._st = _Stack(np.empty((0, 4)), np.empty((0, 4, 4)), np.empty((0, 4)), np.empty((0, 6), np.int64))
-        self._X, self._P = self._st.X, self._st.P
         self._prm = np.array([math.log(cfg.p_detect), _LN_2PI, cfg.llr_cap, math.log(1.0 - cfg.p_detect),
                               cfg.llr_confirm, cfg.llr_drop_tentative, cfg.llr_drop_confirmed, cfg.max_pos_sigma_m,
-                              cfg.clutter_forget, (1.001 * cfg.merge_distance_m) ** 2, 2.002**2, cfg.merge_distance_m, 2.0])
+                              cfg.clutter_forget, (1.001 * cfg.merge_distance_m) ** 2, 2.002**2, cfg.merge_distance_m, 2.0,
+                              cfg.gate_chi2, 2.0 * cfg.gate_chi2])
+        self._iprm = np.array([cfg.confirm_n, cfg.confirm_m, cfg.max_misses_tentative, cfg.max_misses_confirmed],
+                              np.int64)
+        self._init_prm = np.array([cfg.init_min_range_m, cfg.init_velocity_sigma_mps**2, cfg.gate_chi2,
+                                   math.log(cfg.p_detect), _LN_2PI, cfg.llr_confirm - 1e-6])
 
     # ---------------------------------------------------------------- helpers
     def _cv(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -341,21 +346,42 @@ class Tracker:
         if t_obs_s is not None and t_obs_s != t:  # move the own position back to the scan time
             own_e_m -= own_ve_mps * (t_obs_s - t)
             own_n_m -= own_vn_mps * (t_obs_s - t)
-        self._predict(t)
         meas = self._measurements(scan, own_e_m, own_n_m, own_heading_rad)
-        new = self._score_and_delete(meas, *self._associate(meas), t)
-        revived = self._revive(meas, t)
-        self._assemble(new, revived, self._initiate(meas, t))
+        self._assemble(self._scan_tracks(meas, t), self._revive(meas, t), self._initiate(meas, t))
 
-    def _predict(self, t: float) -> None:
-        """Predict every track to the scan time ``t`` (:meth:`KalmanCV.predict`, all tracks in one kernel)."""
-        st = self._st
-        if self.t_s is not None and t > self.t_s and self.tracks:
-            # x = F x, P = F P F' + Q
-            self._X, self._P = predict_all(st.X, st.P, *self._cv(t - self.t_s))
-        else:
-            self._X, self._P = st.X, st.P
+    def _scan_tracks(self, meas: _Measurements, t: float) -> _Stack:
+        """Predict every track to the scan time ``t`` (:meth:`KalmanCV.predict`), associate the detections (GNN) and
+        apply the pairs: score increments and Kalman updates (the radar velocity when valid), the clutter map (from
+        the detections no confirmed track explains), M-of-N + SPRT confirmation, deletion (a lost confirmed track
+        goes to ``_lost``), the merge (of two confirmed tracks of one ship the younger goes). One kernel
+        (``track_kernels.track_scan``; ``linear_sum_assignment`` between two when the gated pairs compete). Marks
+        the used detections in ``meas.assigned``; returns the new stack of the surviving tracks."""
+        cfg, st = self.config, self._st
+        predict = self.t_s is not None and t > self.t_s and bool(self.tracks)
+        F, Q = self._cv(t - self.t_s) if predict else self._cv(0.0)
         self.t_s = t
+        # x = F x, P = F P F' + Q; y = z - H x (every track i against every detection j), S = H P H' + R and
+        # d2 = y' S^-1 y (gate: d2 <= gate_chi2) of the pairs that can gate: d2 >= |y|^2 / trace(S), so a pair with
+        # |y|^2 > 2 gate trace(S) is outside the gate (d2 = inf: the same assignment) (gate_screen, _mahalanobis2);
+        # if the GNN keeps exactly the gated pairs (_separate): L = min(cap, L + _hit_llr(d2, |S|, beta_j, amp_j)),
+        # x, P updated (_update_track), c = (1 - a) c + a n, L += ln(1 - Pd) on a miss, confirmation, deletion, merge
+        X, P, ci, cj, d2c, detc, sep, *out = track_scan(
+            st.X, st.P, st.F, st.I, F, Q, predict, meas.z, meas.R, meas.vel, meas.v_ok, meas.sv2, meas.beta, meas.amp,
+            meas.range_m, self._bin_edges, self._clutter_count, t, self._prm, self._iprm)
+        if not sep:  # GNN: linear_sum_assignment on the cost d2 + ln|S| inside the gate, 1e9 outside
+            n_trk, n_det = len(X), len(meas.range_m)
+            d2, det, cost = np.full((n_trk, n_det), np.inf), np.ones((n_trk, n_det)), np.full((n_trk, n_det), 1e9)
+            d2[ci, cj], det[ci, cj] = d2c, detc
+            cost[ci, cj] = np.where(d2c <= cfg.gate_chi2, d2c + np.log(detc), 1e9)
+            # confirmed tracks pick first; tentative ones may only take what is left
+            rows, cols = linear_sum_assignment(cost + np.where(st.I[:, I_CONF] != 0, 0.0, 1e3)[:, None])
+            keep = ~(d2[rows, cols] > cfg.gate_chi2)
+            pi, pj = rows[keep].astype(np.int64), cols[keep].astype(np.int64)
+            out = apply_pairs(X, P, st.F, st.I, pi, pj, d2[pi, pj], det[pi, pj], meas.z, meas.R, meas.vel, meas.v_ok,
+                              meas.sv2, meas.beta, meas.amp, meas.range_m, self._bin_edges, self._clutter_count, t,
+                              self._prm, self._iprm)
+        Xo, Po, Fo, Io, fate, meas.assigned, self._clutter_count = out
+        return self._survivors(_Stack(Xo, Po, Fo, Io), fate)
 
     def _measurements(self, scan: RadarDetections, own_e_m: float, own_n_m: float,
                       own_heading_rad: float) -> _Measurements:
@@ -380,35 +406,7 @@ class Tracker:
             if self._threshold_db is not None:
                 s0 = 10.0 ** (cfg.amplitude_prior_snr_db / 10.0)
                 amp = amplitude_clip(10.0 ** expo, 10.0 ** (thr / 10.0), s0, -math.log1p(s0), cfg.amplitude_llr_cap)
-        return _Measurements(rng_m, z, R, vel, sig_v, v_ok, beta, amp, np.zeros(n_det, bool))
-
-    def _associate(self, meas: _Measurements) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """GNN association of the detections to the tracks: the pairs (track rows, detections) and the (T, D)
-        squared Mahalanobis distances and determinants of S they were gated with."""
-        cfg = self.config
-        n_det = len(meas.range_m)
-        n_trk = len(self.tracks)
-        none = np.zeros(0, np.int64)
-        if not (n_trk and n_det):
-            return none, none, np.zeros((n_trk, n_det)), np.ones((n_trk, n_det))
-        # y = z - H x (every track i against every detection j), S = H P H' + R and d2 = y' S^-1 y (gate: d2 <=
-        # gate_chi2) of the pairs that can gate: d2 >= |y|^2 / trace(S), so a pair with |y|^2 > 2 gate trace(S) is
-        # outside the gate (and keeps d2 = inf: the same assignment), and whether the GNN keeps exactly the gated
-        # pairs (_separate): one kernel (gate_screen, _mahalanobis2)
-        d2, det, i, j, d2c, detc, sep, g = gate_assign(meas.z, self._X, self._P, meas.R, 2.0 * cfg.gate_chi2,
-                                                       cfg.gate_chi2)
-        if sep:  # the assignment is the gated pairs themselves
-            return i[g], j[g], d2, det
-        # cost = d2 + ln|S| inside the gate (GNN on the likelihood), 1e9 outside
-        cc = np.where(d2c <= cfg.gate_chi2, d2c + np.log(detc), 1e9)
-        cost = np.full((n_trk, n_det), 1e9)
-        cost[i, j] = cc
-        # confirmed tracks pick first; tentative ones may only take what is left
-        bias = np.where(self._st.I[:, I_CONF] != 0, 0.0, 1e3)[:, None]
-        # GNN: linear_sum_assignment on the d2 cost
-        rows, cols = linear_sum_assignment(cost + bias)
-        keep = ~(d2[rows, cols] > cfg.gate_chi2)
-        return rows[keep].astype(np.int64), cols[keep].astype(np.int64), d2, det
+        return _Measurements(rng_m, z, R, vel, sig_v, v_ok, beta, amp, np.zeros(n_det, bool), _py_square(sig_v, v_ok))
 
     def _update_clutter_map(self, rng_m: np.ndarray, used_by_confirmed: np.ndarray) -> None:
         """Clutter map from the detections no confirmed track explains (exponential forgetting): the NumPy form of
@@ -422,23 +420,11 @@ class Tracker:
         # c = (1 - a) c + a n
         self._clutter_count = (1.0 - a) * self._clutter_count + a * counts
 
-    def _score_and_delete(self, meas: _Measurements, pi: np.ndarray, pj: np.ndarray, d2: np.ndarray,
-                          det: np.ndarray, t: float) -> _Stack:
-        """Score increments and Kalman updates of the pairs (the radar velocity when valid), the clutter map (from the
-        detections no confirmed track explains), M-of-N + SPRT confirmation, deletion (a lost confirmed track goes
-        to ``_lost``), the merge (of two confirmed tracks of one ship the younger goes): one kernel
-        (``track_kernels.apply_scan``). Marks the used
-        detections in ``meas.assigned``; returns the new stack of the surviving tracks."""
-        cfg, st = self.config, self._st
-        # L = min(cap, L + _hit_llr(d2, |S|, beta_j, amp_j)); x, P updated (_update_track); c = (1 - a) c + a n;
-        # L += ln(1 - Pd) on a miss; confirmation and deletion (sigma_v^2 as Python's power)
-        X, P, F, I, fate, meas.assigned, self._clutter_count = apply_scan(  # noqa: E741
-            self._X, self._P, st.F, st.I, pi, pj, d2, det, _py_square(meas.sig_v[pj], meas.v_ok[pj]), meas.z, meas.R,
-            meas.vel, meas.v_ok, meas.beta, meas.amp, meas.range_m, self._bin_edges, self._clutter_count, t, self._prm,
-            cfg.confirm_n, cfg.confirm_m, cfg.max_misses_tentative, cfg.max_misses_confirmed)
-        out = _Stack(X, P, F, I)
+    def _survivors(self, out: _Stack, fate: np.ndarray) -> _Stack:
+        """The stack of the tracks kept (``fate`` 0) of ``out``, ``self.tracks`` cut to them; the lost (2) go to
+        ``_lost``; the deleted (1), merged (3) and lost keep their last state."""
         gone = np.flatnonzero(fate).tolist()
-        for k in gone:  # the deleted, merged and lost keep their last state
+        for k in gone:
             self.tracks[k]._st, self.tracks[k]._row = out, k
             if fate[k] == 2:
                 self._lost.append(self.tracks[k])
@@ -446,7 +432,7 @@ class Tracker:
             return out
         keep = np.flatnonzero(fate == 0)
         self.tracks = [self.tracks[k] for k in keep.tolist()]
-        return _Stack(X[keep], P[keep], F[keep], I[keep])
+        return _Stack(out.X[keep], out.P[keep], out.F[keep], out.I[keep])
 
     def _assemble(self, st: _Stack, revived: list[Track], new: _Stack | None) -> None:
         """The scan's stack: the survivors (``st``, rows of ``self.tracks``), the revived tracks, the new ones."""
@@ -460,7 +446,6 @@ class Tracker:
         for k, trk in enumerate(tracks):
             trk._st, trk._row = st, k
         self.tracks, self._st = tracks, st
-        self._X, self._P = st.X, st.P
 
     def _revive(self, meas: _Measurements, t: float) -> list[Track]:
         """A lost confirmed track (occlusion, a crossing that broke the association) that gates with
@@ -514,47 +499,45 @@ class Tracker:
         return back
 
     def _initiate(self, meas: _Measurements, t: float) -> _Stack | None:
-        """Two-point initiation: a free detection that gates with a pending one of the previous scan
-        starts a tentative track (returned as a stack); the other free detections become the new pending ones."""
+        """Two-point initiation: a free detection that gates with a pending one of the previous scan starts a
+        tentative track (returned as a stack, ids from ``_next_id``); the other free detections become the new
+        pending ones."""
         cfg = self.config
-        free = np.flatnonzero(~meas.assigned & (meas.range_m >= cfg.init_min_range_m))
-        used = np.zeros(len(free), bool)
         new = None
-        if self._pending is not None and len(free) and len(self._pending[1]):
-            pm, prest = self._pending  # the previous scan's detections and the pending rows of them
+        if self._pending is None:
+            free = np.flatnonzero(~meas.assigned & (meas.range_m >= cfg.init_min_range_m))
+            used = np.zeros(len(free), bool)
+        else:
+            pm, prest, pr01 = self._pending  # the previous scan's detections, the pending rows, their R01^2
             dt = t - self._pending_t
+            F, Q = self._cv(dt)
             # sigma_v^2 = the radar's velocity variance, else init_velocity_sigma^2; x_pred = z_prev + v dt (v = the
             # radar's velocity, else 0); S = R_prev + R + sigma_v^2 dt^2 I, y = z - x_pred, d2 = y' S^-1 y (gate:
-            # d2 <= gate_chi2), and whether the GNN keeps exactly the gated pairs (_separate): one kernel
-            d2, det, var_v, rows, cols, sep = initiation_gate(pm.z, pm.R, pm.vel, pm.v_ok, pm.sig_v, prest,
-                                                              cfg.init_velocity_sigma_mps**2, dt, meas.z, meas.R,
-                                                              free, cfg.gate_chi2)
+            # d2 <= gate_chi2); if the GNN keeps exactly the gated pairs (_separate), the new tracks: x0 = [z_prev, v],
+            # P0 = blockdiag(R_prev, sigma_v^2 I), x = F x, P = F P F' + Q, L = _hit_llr(0, |R_prev|, beta_j,
+            # amp_prev) + _hit_llr(d2, |S|, beta_j, amp_j) below the confirmation, the update with detection j
+            free, d2, det, var_v, rows, cols, sep, X, P, llr = initiate(
+                pm.z, pm.R, pm.vel, pm.v_ok, pm.sig_v, pm.amp, pr01, prest, meas.z, meas.R, meas.vel, meas.v_ok,
+                meas.sv2, meas.beta, meas.amp, meas.assigned, meas.range_m, dt, F, Q, self._init_prm)
             if not sep:  # GNN: linear_sum_assignment on the d2 cost (NaN distances pass: not above the gate)
                 rows, cols = linear_sum_assignment(np.where(d2 <= cfg.gate_chi2, d2 + np.log(det), 1e9))
                 keep = ~(d2[rows, cols] > cfg.gate_chi2)
-                rows, cols = rows[keep], cols[keep]
+                rows, cols = rows[keep].astype(np.int64), cols[keep].astype(np.int64)
+                X, P, llr = start_tracks(pm.z, pm.R, pm.vel, pm.v_ok, pm.amp, pr01, prest, rows, var_v, free[cols],
+                                         d2[rows, cols], det[rows, cols], F, Q, meas.z, meas.R, meas.vel, meas.v_ok,
+                                         meas.sv2, meas.beta, meas.amp, *self._init_prm[3:])
+            used = np.zeros(len(free), bool)
             if len(rows):
-                new = self._start_tracks(meas, free[cols], pm, prest[rows], var_v, rows, d2[rows, cols],
-                                         det[rows, cols], *self._cv(dt), t)
+                new = self._new_tracks(X, P, llr, t)
                 used[cols] = True
-        self._pending = (meas, free[~used])
+        rest = free[~used]
+        self._pending = (meas, rest, np.array([r**2 for r in meas.R[rest, 0, 1].tolist()]))  # Python's power
         self._pending_t = t
         return new
 
-    def _start_tracks(self, meas: _Measurements, js: np.ndarray, pm: _Measurements, prow: np.ndarray,
-                      var_v: np.ndarray, vrow: np.ndarray, d2: np.ndarray, det: np.ndarray, F: np.ndarray,  # noqa: N803
-                      Q: np.ndarray, t: float) -> _Stack:  # noqa: N803
-        """Tentative tracks from the pending detections ``prow`` of the previous scan ``pm`` (velocity variances
-        ``var_v[vrow]``) and the detections ``js``, in order, as a stack (ids from ``_next_id``)."""
-        cfg = self.config
-        n = len(js)
-        # x0 = [z_prev, v]  (v = the radar's velocity, else 0); P0 = blockdiag(R_prev, sigma_v^2 I); x = F x,
-        # P = F P F' + Q; L = _hit_llr(0, |R_prev|, beta_j, amp_prev) + _hit_llr(d2, |S|, beta_j, amp_j), below the
-        # confirmation; the update with detection j (_update_track): one kernel (R01^2 and sigma_v^2 Python's powers)
-        X, P, llr = start_tracks(pm.z, pm.R, pm.vel, pm.v_ok, pm.amp, prow, var_v, np.asarray(vrow, np.int64),
-                                 np.array([r**2 for r in pm.R[prow, 0, 1].tolist()]), js, d2, det, F, Q, meas.z,
-                                 meas.R, meas.vel, meas.v_ok, _py_square(meas.sig_v[js], meas.v_ok[js]), meas.beta,
-                                 meas.amp, math.log(cfg.p_detect), _LN_2PI, cfg.llr_confirm - 1e-6)
+    def _new_tracks(self, X: np.ndarray, P: np.ndarray, llr: np.ndarray, t: float) -> _Stack:  # noqa: N803
+        """The stack of new tentative tracks (two hits, score ``llr``, ids from ``_next_id``)."""
+        n = len(llr)
         ids = np.arange(self._next_id, self._next_id + n, dtype=np.int64)
         self._next_id += n
         Fl = np.column_stack((llr, llr, np.full(n, t), np.full(n, math.inf)))

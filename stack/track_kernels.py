@@ -1,21 +1,25 @@
 """The radar tracker's per-scan numba kernels over its stacked track states, bit-identical to the NumPy forms.
 
 Issue 19 (session 6): ``fusion.Tracker`` holds its tracks as stacks (``x`` (N, 4), ``P`` (N, 4, 4), the scores
-and counters as (N, 4) floats and (N, 6) integers, :data:`F_LLR` ... :data:`I_NHIST`); a scan predicts all of
-them in one call (:func:`predict_all`), applies the associated detections, the clutter map and the score /
-confirmation / deletion in one call (:func:`apply_scan`), tests the merge in one (:func:`merge_drop`) and starts
-the new tracks in one (:func:`start_tracks`), instead of the Python per-track work and the re-stacking of
-``kalman.predict_many`` / ``update_many`` it replaced.
+and times as (N, 4) floats and the counters as (N, 6) integers, columns :data:`F_LLR` ... :data:`I_NHIST`). A scan
+is two kernel calls instead of the Python per-track work and the re-stacking of ``kalman.predict_many`` /
+``update_many`` they replaced: :func:`track_scan` (prediction, gating, and when the GNN keeps exactly the gated
+pairs, :func:`apply_pairs`: the pairs' scores and Kalman updates, the clutter map, confirmation, deletion and the
+merge) and :func:`initiate` (the two-point initiation's gate and, likewise, :func:`start_tracks`); where gated
+pairs compete, ``linear_sum_assignment`` runs in Python between the two halves.
 
 The Kalman equations are filterpy's (``kalman.KalmanCV``) written with ``@`` and ``np.linalg.solve(S, I)``:
 numba sends float64 ``@`` to the same BLAS (gemv, gemm) and ``solve`` to the same LAPACK ``gesv`` that NumPy's
 ``dot``/``matmul`` and ``linalg.inv`` use, so the results are NumPy's bit for bit (measured by the lead, session
 6; re-checked against ``KalmanCV``, ``predict_many`` and ``update_many`` in ``tests/test_track_kernels.py``);
-hand-written loops would round differently. The scalar arithmetic is the Python's in the same order (no
-fastmath): ``math.log`` is the C library's in both; Python's ``min``/``max`` keep their first argument on ties
-and NaN; Python's ``x ** 2`` (the C library's ``pow``, which differs from ``x * x`` in rare cases) stays in
-Python and comes in as an argument; CPython's ``math.hypot`` is ``scan_kernels.py_hypot``.
-``tests/test_track_kernels.py`` runs the former Python tracker next to the new one on captured scans.
+hand-written loops would round differently. The products with the measurement matrix (rows of the identity) are
+exact selections where that is provable (:func:`_passes`), which saves four BLAS calls per update. The scalar
+arithmetic is the Python's in the same order (no fastmath): ``math.log`` is the C library's in both; Python's
+``min``/``max`` keep their first argument on ties and NaN; Python's ``x ** 2`` (the C library's ``pow``, which
+differs from ``x * x`` in rare cases) stays in Python and comes in as an argument; CPython's ``math.hypot`` is
+``scan_kernels.py_hypot``. NumPy's SIMD ``log`` of the assignment costs stays in NumPy (the kernels decide
+whether the assignment is needed without it). ``tests/test_track_kernels.py`` runs the former Python tracker
+next to the new one on captured scans.
 """
 
 from __future__ import annotations
@@ -64,6 +68,41 @@ def kf_update(x, P, z, R, H):  # pragma: no cover - jit
 
 
 @njit(cache=True)
+def _passes(v, m):  # pragma: no cover - jit
+    """Whether selector products (by rows or columns of an identity) pass the first ``m`` entries (1-D) or columns
+    (2-D) of ``v`` on unchanged: each entry of such a product is one term ``v * 1`` plus terms ``0 * finite = +-0``,
+    and a sum of a nonzero finite number and zeros is that number in any order, with or without fused multiply-adds.
+    A selected zero (whose sign would depend on the order) or a non-finite entry anywhere is left to BLAS."""
+    w = v.reshape(-1, v.shape[-1]) if v.ndim > 1 else v.reshape(1, -1)
+    for i in range(w.shape[0]):
+        for j in range(w.shape[1]):
+            a = w[i, j]
+            if not np.isfinite(a) or (j < m and a == 0.0):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _kf_update_selected(x, P, z, R, m):  # pragma: no cover - jit
+    """:func:`kf_update` with H = the first ``m`` rows of I (m = 2: [I 0], m = 4: I), its selector products
+    H x, P H', H (P H') and K H taken as the entries they select where :func:`_passes` says BLAS gives exactly
+    those (I - K H: the columns beyond m are I's whatever the sign of BLAS' zeros, 0 - (+-0) = +0); the other
+    products are the same BLAS and LAPACK calls."""
+    if not (_passes(x, m) and _passes(P, m)):
+        return kf_update(x, P, z, R, _HP if m == 2 else _I4)
+    y = z - x[:m]  # z - H x
+    PHT = np.ascontiguousarray(P[:, :m])  # P H'
+    S = np.ascontiguousarray(PHT[:m, :]) + R  # H P H' + R
+    K = PHT @ np.linalg.solve(S, np.eye(m))
+    if _passes(K, m):
+        I_KH = _I4.copy()
+        I_KH[:, :m] -= K  # I - K H
+    else:
+        I_KH = _I4 - K @ (_HP if m == 2 else _I4)
+    return x + K @ y, (I_KH @ P) @ I_KH.T + (K @ R) @ K.T
+
+
+@njit(cache=True)
 def update_detection(x, P, z, R, vel, v_ok, sv2):  # pragma: no cover - jit
     """``Tracker._update_track``: the update with detection z (R) and, if ``v_ok``, its radar velocity (sigma^2
     ``sv2``): z = [e, n, v_e, v_n], R = blockdiag(R, sv2 I), H = I; else z = [e, n], H = [I 0]."""
@@ -73,21 +112,23 @@ def update_detection(x, P, z, R, vel, v_ok, sv2):  # pragma: no cover - jit
         RR = np.zeros((4, 4))
         RR[:2, :2] = R
         RR[2, 2] = RR[3, 3] = sv2
-        return kf_update(x, P, zz, RR, _I4)
-    return kf_update(x, P, np.ascontiguousarray(z), np.ascontiguousarray(R), _HP)
+        return _kf_update_selected(x, P, zz, RR, 4)
+    return _kf_update_selected(x, P, np.ascontiguousarray(z), np.ascontiguousarray(R), 2)
 
 
 @njit(cache=True)
-def apply_scan(X, P, Fl, In, pi, pj, d2, det, sv2, z, R, vel, v_ok, beta, amp, rng_m, edges, count, t, prm,
-               confirm_n, confirm_m, max_miss_t, max_miss_c):  # pragma: no cover - jit
+def apply_pairs(X, P, Fl, In, pi, pj, d2, det, z, R, vel, v_ok, sv2, beta, amp, rng_m, edges, count, t, prm,
+                iprm):  # pragma: no cover - jit
     """One scan of ``Tracker`` after the assignment: the pairs' score increments (``hit_llr``, capped), their Kalman
     updates (``_update_tracks``), the clutter map (``_update_clutter_map``), ``_score_and_delete`` and ``_merge``.
 
-    ``X``, ``P`` the predicted stack, ``Fl``/``In`` its scores and counters; the pairs (pi[k], pj[k]) with the
-    (T, D) ``d2``/``det`` and ``sv2[k]`` = Python's sig_v[pj[k]] ** 2; ``prm`` = [ln Pd, ln 2 pi, llr cap, ln(1 -
-    Pd), llr_confirm, llr_drop_tentative, llr_drop_confirmed, max_pos_sigma, clutter_forget, merge pre-test's
-    squared distance and speed, merge distance, merge speed]. Returns the new stack (X, P, Fl, In), each track's
-    fate (0 kept, 1 deleted, 2 lost, 3 merged into another), the used detections and the clutter counts."""
+    ``X``, ``P`` the predicted stack, ``Fl``/``In`` its scores and counters; the pairs (pi[k], pj[k]) with their
+    ``d2[k]``/``det[k]``; the detections (``sv2`` = Python's sig_v ** 2 where the velocity is valid); ``prm`` =
+    [ln Pd, ln 2 pi, llr cap, ln(1 - Pd), llr_confirm, llr_drop_tentative, llr_drop_confirmed, max_pos_sigma,
+    clutter_forget, merge pre-test's squared distance and speed, merge distance, merge speed, gate, screen bound],
+    ``iprm`` = [confirm_n, confirm_m, max_misses_tentative, max_misses_confirmed]. Returns the new stack (X, P, Fl,
+    In), each track's fate (0 kept, 1 deleted, 2 lost, 3 merged into another), the used detections and the clutter
+    counts."""
     n, D = X.shape[0], z.shape[0]
     Xo, Po, Fo, Io = X.copy(), P.copy(), Fl.copy(), In.copy()
     hit = np.zeros(n, np.bool_)
@@ -96,13 +137,13 @@ def apply_scan(X, P, Fl, In, pi, pj, d2, det, sv2, z, R, vel, v_ok, beta, amp, r
     ln_pd, ln_2pi, cap, ln_miss = prm[0], prm[1], prm[2], prm[3]
     for k in range(pi.shape[0]):
         a, b = pi[k], pj[k]
-        add = ln_pd - math.log(beta[b]) - ln_2pi - 0.5 * math.log(det[a, b]) - 0.5 * d2[a, b] + amp[b]
+        add = ln_pd - math.log(beta[b]) - ln_2pi - 0.5 * math.log(det[k]) - 0.5 * d2[k] + amp[b]
         v = Fo[a, F_LLR] + add
         Fo[a, F_LLR] = v if v < cap else cap  # Python's min(cap, v)
         hit[a] = True
         assigned[b] = True
         used_conf[b] = Io[a, I_CONF] != 0
-        Xo[a], Po[a] = update_detection(X[a], P[a], z[b], R[b], vel[b], v_ok[b], sv2[k])
+        Xo[a], Po[a] = update_detection(X[a], P[a], z[b], R[b], vel[b], v_ok[b], sv2[b])
     # clutter map: counts per ring of the detections no confirmed track explains (np.histogram, last ring closed),
     # c = (1 - a) c + a n
     nb = edges.shape[0] - 1
@@ -125,6 +166,7 @@ def apply_scan(X, P, Fl, In, pi, pj, d2, det, sv2, z, R, vel, v_ok, beta, amp, r
         new_count[i] = (1.0 - forget) * count[i] + forget * counts[i]
     # scores, M-of-N + SPRT confirmation, deletion
     fate = np.zeros(n, np.int8)
+    confirm_n, confirm_m, max_miss_t, max_miss_c = iprm[0], iprm[1], iprm[2], iprm[3]
     mask_n = (1 << confirm_n) - 1
     for k in range(n):
         Fo[k, F_T] = t
@@ -192,6 +234,28 @@ def gate_assign(z, X, P, R, bound, gate):  # pragma: no cover - jit
     d2, det, ci, cj, d2c, detc = gate_pairs(z, X, P, R, bound)
     sep, g = gnn_separable(d2c, detc, ci, cj, gate, X.shape[0], z.shape[0])
     return d2, det, ci, cj, d2c, detc, sep, g
+
+
+@njit(cache=True)
+def track_scan(X, P, Fl, In, F, Q, predict, z, R, vel, v_ok, sv2, beta, amp, rng_m, edges, count, t, prm,
+               iprm):  # pragma: no cover - jit
+    """``Tracker.update`` up to the revival: the prediction (:func:`predict_all`, if ``predict``), the gating
+    (:func:`gate_assign`) and, when the GNN keeps exactly the gated pairs, :func:`apply_pairs` of them. Returns the
+    predicted X and P, the candidates (i, j, d2, det), whether they were applied, and :func:`apply_pairs`' results
+    (the inputs when not)."""
+    if predict:
+        X, P = predict_all(X, P, F, Q)
+    T, D = X.shape[0], z.shape[0]
+    if T and D:
+        _, _, ci, cj, d2c, detc, sep, g = gate_assign(z, X, P, R, prm[14], prm[13])
+    else:
+        ci, cj, d2c, detc, sep, g = np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0), True, \
+            np.zeros(0, np.int64)
+    if not sep:
+        return X, P, ci, cj, d2c, detc, False, X, P, Fl, In, np.zeros(T, np.int8), np.zeros(D, np.bool_), count
+    Xo, Po, Fo, Io, fate, assigned, new_count = apply_pairs(X, P, Fl, In, ci[g], cj[g], d2c[g], detc[g], z, R, vel,
+                                                            v_ok, sv2, beta, amp, rng_m, edges, count, t, prm, iprm)
+    return X, P, ci, cj, d2c, detc, True, Xo, Po, Fo, Io, fate, assigned, new_count
 
 
 @njit(cache=True)
@@ -268,23 +332,23 @@ def merge_drop(X, rows, ids, d_thr2, v_thr2, d_max, v_max):  # pragma: no cover 
 
 
 @njit(cache=True)
-def start_tracks(pz, pR, pv, pok, pamp, prow, var_v, vrow, r01sq, js, d2, det, F, Q, z, R, vel, v_ok, sv2, beta,
+def start_tracks(pz, pR, pv, pok, pamp, pr01sq, prest, rows, var_v, js, d2, det, F, Q, z, R, vel, v_ok, sv2, beta,
                  amp, ln_pd, ln_2pi, llr_max):  # pragma: no cover - jit
-    """``Tracker._start_tracks``: tentative tracks from the pending detections (rows ``prow`` of the previous scan's
-    z, R, velocity, its validity, amplitude LLR; rows ``vrow`` of sigma_v^2; Python's R01 ** 2 of each) and the
-    detections ``js`` with their pair ``d2``/``det``: x0 =
-    [z_prev, v], P0 = blockdiag(R_prev, sigma_v^2 I), predicted; the score of the two hits (capped below
-    ``llr_max``); the update with detection js[k] (sigma_v^2 ``sv2[k]``). Returns x (n, 4), P (n, 4, 4), llr (n,)."""
+    """``Tracker._start_tracks``: tentative tracks from the pending detections ``prest[rows]`` (rows of the previous
+    scan's z, R, velocity, its validity, amplitude LLR; ``var_v[rows]`` their sigma_v^2 and ``pr01sq[rows]`` Python's
+    R01 ** 2) and the detections ``js`` with the pairs' ``d2``/``det``: x0 = [z_prev, v], P0 = blockdiag(R_prev,
+    sigma_v^2 I), predicted; the score of the two hits (capped below ``llr_max``); the update with detection js[k]
+    (``sv2`` Python's sig_v ** 2 per detection). Returns x (n, 4), P (n, 4, 4), llr (n,)."""
     n = js.shape[0]
     X0 = np.zeros((n, 4))
     P0 = np.zeros((n, 4, 4))
     for k in range(n):
-        p = prow[k]
+        p = prest[rows[k]]
         X0[k, 0], X0[k, 1] = pz[p, 0], pz[p, 1]
         if pok[p]:
             X0[k, 2], X0[k, 3] = pv[p, 0], pv[p, 1]
         P0[k, :2, :2] = pR[p]
-        P0[k, 2, 2] = P0[k, 3, 3] = var_v[vrow[k]]
+        P0[k, 2, 2] = P0[k, 3, 3] = var_v[rows[k]]
     X0, P0 = predict_all(X0, P0, F, Q)
     Xo = np.empty((n, 4))
     Po = np.empty((n, 4, 4))
@@ -292,9 +356,37 @@ def start_tracks(pz, pR, pv, pok, pamp, prow, var_v, vrow, r01sq, js, d2, det, F
     for k in range(n):
         j = js[k]
         lb = math.log(beta[j])
-        p = prow[k]
-        llr0 = ln_pd - lb - ln_2pi - 0.5 * math.log(pR[p, 0, 0] * pR[p, 1, 1] - r01sq[k]) - 0.5 * 0.0 + pamp[p]
+        p = prest[rows[k]]
+        llr0 = ln_pd - lb - ln_2pi - 0.5 * math.log(pR[p, 0, 0] * pR[p, 1, 1] - pr01sq[rows[k]]) - 0.5 * 0.0 + pamp[p]
         v = llr0 + (ln_pd - lb - ln_2pi - 0.5 * math.log(det[k]) - 0.5 * d2[k] + amp[j])
         llr[k] = llr_max if llr_max < v else v  # Python's min(v, llr_max)
-        Xo[k], Po[k] = update_detection(X0[k], P0[k], z[j], R[j], vel[j], v_ok[j], sv2[k])
+        Xo[k], Po[k] = update_detection(X0[k], P0[k], z[j], R[j], vel[j], v_ok[j], sv2[j])
     return Xo, Po, llr
+
+
+@njit(cache=True)
+def initiate(pz, pR, pv, pok, psig, pamp, pr01sq, prest, z, R, vel, v_ok, sv2, beta, amp, assigned, rng_m, dt, F, Q,
+             prm):  # pragma: no cover - jit
+    """``Tracker._initiate`` up to the assignment: the free detections (unassigned, beyond ``prm[0]``), their
+    :func:`initiation_gate` with the pending ones (``prm`` = [init_min_range, sigma_v0^2, gate, ln Pd, ln 2 pi,
+    llr max]) and, when the GNN keeps exactly the gated pairs, :func:`start_tracks` of them. Returns the free
+    detections, the (P, F) d2 and det, sigma_v^2, the pairs (pending index, free index), whether they are final, and
+    the new tracks' x, P, llr (empty when not)."""
+    D = z.shape[0]
+    free = np.empty(D, np.int64)
+    nf = 0
+    for j in range(D):
+        if not assigned[j] and rng_m[j] >= prm[0]:
+            free[nf] = j
+            nf += 1
+    free = free[:nf]
+    d2, det, var_v, gi, gj, sep = initiation_gate(pz, pR, pv, pok, psig, prest, prm[1], dt, z, R, free, prm[2])
+    if not sep or gi.shape[0] == 0:
+        return free, d2, det, var_v, gi, gj, sep, np.zeros((0, 4)), np.zeros((0, 4, 4)), np.zeros(0)
+    d2p = np.empty(gi.shape[0])
+    detp = np.empty(gi.shape[0])
+    for k in range(gi.shape[0]):
+        d2p[k], detp[k] = d2[gi[k], gj[k]], det[gi[k], gj[k]]
+    X, P, llr = start_tracks(pz, pR, pv, pok, pamp, pr01sq, prest, gi, var_v, free[gj], d2p, detp, F, Q, z, R, vel,
+                             v_ok, sv2, beta, amp, prm[3], prm[4], prm[5])
+    return free, d2, det, var_v, gi, gj, True, X, P, llr

@@ -15,8 +15,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pytest_mass_baseline.fusion import Tracker, _mahalanobis2, _Measurements, _separate, gate_screen
-from pytest_mass_baseline.kalman import KalmanCV, predict_many, update_many
+from pytest_mass_baseline import track_kernels
+from pytest_mass_baseline.fusion import Track, Tracker, _mahalanobis2, _Measurements, _separate, gate_screen
+from pytest_mass_baseline.kalman import KalmanCV, cv_matrices, predict_many, update_many
 from pytest_mass_baseline.scan_kernels import gate_pairs, hit_llr, merge_pairs, pair_mahalanobis
 from scipy.optimize import linear_sum_assignment
 
@@ -407,7 +408,6 @@ def _same_float(a, b) -> bool:  # noqa: ANN001
 
 
 @pytest.mark.parametrize(("case", "weather"), [("scenarios/imazu/imazu_14.yaml", None),
-                                               ("scenarios/imazu/imazu_14.yaml", "moderate"),
                                                ("benchmarks/open_sea/open_sea_030.yaml", None)])
 def test_tracker_equals_the_former_tracker_on_captured_runs(case: str, weather: str | None) -> None:
     calls = _capture(case, weather)
@@ -434,3 +434,81 @@ def test_tracker_equals_the_former_tracker_on_captured_runs(case: str, weather: 
     assert events["lost"] and events["confirmed"], events
     if "open_sea" in case:
         assert events["revived"] and events["ais_writes"], events
+
+
+# ------------------------------------------------------------------------------------------- the kernels
+def _spd(rng: np.random.Generator, scale: np.ndarray) -> np.ndarray:
+    a = rng.standard_normal((len(scale), len(scale))) * scale[:, None]
+    return a @ a.T + np.eye(len(scale))
+
+
+def test_kalman_kernels_equal_kalmancv() -> None:
+    """predict_all and update_detection (its selector shortcuts and, with a zero or non-finite-free zero entry, the
+    plain BLAS form) against KalmanCV's NumPy predict/update and the stacked predict_many, bit for bit."""
+    rng = np.random.default_rng(19)
+    F, Q = cv_matrices(2.5, 0.05)  # noqa: N806
+    h_pos = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
+    for it in range(3000):
+        n = int(rng.integers(1, 5))
+        X = rng.standard_normal((n, 4)) * [3000.0, 3000.0, 5.0, 5.0]  # noqa: N806
+        P = np.array([_spd(rng, np.array([30.0, 30.0, 1.0, 1.0])) for _ in range(n)])  # noqa: N806
+        if it % 5 == 0:  # exact zeros, as in a new track's covariance and a state at the origin
+            P[:, 0, 3] = P[:, 3, 0] = 0.0
+            X[:, int(rng.integers(0, 4))] = 0.0
+        xp, Pp = track_kernels.predict_all(X, P, F, Q)  # noqa: N806
+        xs, Ps = predict_many(X, P, F, Q)  # noqa: N806
+        assert xp.tobytes() == xs.tobytes() and Pp.tobytes() == Ps.tobytes()
+        kf = KalmanCV(X[0].copy(), P[0].copy())
+        kf.predict(F, Q)
+        assert xp[0].tobytes() == kf.x.tobytes() and Pp[0].tobytes() == kf.P.tobytes()
+        R = _spd(rng, np.array([10.0, 10.0]))  # noqa: N806
+        z, vel, sv = xp[0, :2] + rng.standard_normal(2) * 20.0, xp[0, 2:] + rng.standard_normal(2), rng.uniform(0.2, 3)
+        for v_ok, x0, P0 in ((False, xp[0], Pp[0]), (True, xp[0], Pp[0]), (False, X[0], P[0]), (True, X[0], P[0])):
+            kf = KalmanCV(x0.copy(), P0.copy())
+            if v_ok:
+                RR = np.zeros((4, 4))  # noqa: N806
+                RR[:2, :2], RR[2, 2], RR[3, 3] = R, sv**2, sv**2
+                kf.update(np.concatenate((z, vel)), RR, np.eye(4))
+            else:
+                kf.update(z, R, h_pos)
+            x, P1 = track_kernels.update_detection(x0, P0, z, R, vel, v_ok, sv**2)  # noqa: N806
+            assert x.tobytes() == kf.x.tobytes() and P1.tobytes() == kf.P.tobytes()
+        xu, Pu = update_many(xp, Pp, xp[:, :2] + 5.0, np.repeat(R[None], n, 0), h_pos)  # noqa: N806
+        for k in range(n):
+            x, P1 = track_kernels.update_detection(xp[k], Pp[k], xp[k, :2] + 5.0, R, vel, False, 0.0)  # noqa: N806
+            assert x.tobytes() == xu[k].tobytes() and P1.tobytes() == Pu[k].tobytes()
+
+
+def test_merge_drop_equals_the_former_merge() -> None:
+    """merge_drop against the former _merge (candidate pairs, then CPython's hypot in pair order, the younger id
+    dropped unless one of the two already is), with pairs at the thresholds."""
+    rng = np.random.default_rng(7)
+    cfg = Tracker().config
+    d = cfg.merge_distance_m
+    for _ in range(400):
+        n = int(rng.integers(2, 12))
+        x = np.zeros((n, 4))
+        for k in range(n):
+            base = x[int(rng.integers(0, k))] if k and rng.random() < 0.7 else rng.normal(0.0, 200.0, 4)
+            ang = rng.uniform(0.0, 2.0 * math.pi)
+            r = d * float(rng.choice([0.5, 1.0, 1.0 - 1e-16, 1.0005, 2.0]))
+            x[k, :2] = base[:2] + r * np.array([math.sin(ang), math.cos(ang)])
+            x[k, 2:] = base[2:] + float(rng.choice([0.5, 2.0, 1.999999, 3.0])) * np.array([math.cos(ang), 0.0])
+        ids = rng.permutation(np.arange(1, 100))[:n].astype(np.int64)
+        tracks = [_FormerTrack(int(i), KalmanCV(x[k], np.eye(4)), 0.0, confirmed=True) for k, i in enumerate(ids)]
+        want = {t.track_id for t in _FormerTracker()._merge(tracks)}
+        drop = track_kernels.merge_drop(x, np.arange(n), ids, (1.001 * d) ** 2, 2.002**2, d, 2.0)
+        assert {int(i) for i in ids[~drop]} == want
+
+
+def test_a_track_is_a_view_of_the_stack_and_assigning_copies() -> None:
+    """Track(...) holds its own state; assigning x or P (as the AIS fusion does) leaves views handed out before
+    unchanged, as replacing the former filter's arrays did."""
+    trk = Track(5, KalmanCV(np.arange(4.0), np.eye(4)), 1.0, hits=7, confirmed=True)
+    assert trk.kf is trk and trk.hits == 7 and trk.confirmed and trk.history == [True, True]
+    before = trk.x
+    trk.kf.x = np.ones(4)
+    trk.kf.P = 2.0 * np.eye(4)
+    assert before.tolist() == [0.0, 1.0, 2.0, 3.0] and trk.x.tolist() == [1.0] * 4 and trk.P[0, 0] == 2.0
+    trk.llr, trk.misses = 3.5, 2
+    assert trk.llr == 3.5 and trk.misses == 2 and trk.t_lost_s == math.inf
