@@ -65,7 +65,7 @@ from pytest_mass.interfaces import OccupancyGrid, wrap_angle
 
 from .awareness import closes_ahead
 from .cdca_kernels import ENCOUNTER_CODE, N_COLS, decide_core, prepare
-from .velocity_obstacles import candidate_costs, candidate_grid, resolve_kernel, swept_path
+from .velocity_obstacles import candidate_costs, candidate_grid, resolve_kernel, swept_chi, swept_free
 
 GIVE_WAY = ("head_on", "crossing_give_way")
 _NO_DIST, _NO_OK = np.empty(0), np.empty(0, bool)  # no chart: decide_core fills the free distance and static_ok
@@ -185,10 +185,17 @@ class VelocityObstacleCDCA:
             n = own_m[1] + np.cos(uniq)[:, None] * s
             chi = np.broadcast_to(uniq[:, None], e.shape)
             s_row = s[0]
-        else:
+        else:  # swept_path's points and the three lines' check in two kernels around NumPy's sin and cos of chi
             R = max(speed_mps / cfg.turn_rate_rps, cfg.turn_radius_min_m)
-            e, n, chi = swept_path(own_m, course_now_rad, uniq, L, step, R, cfg.delay_base_s * speed_mps)
-            s_row = np.arange(e.shape[1]) * step
+            s = np.arange(0.0, L + step / 2.0, step)
+            chi0, delay_m = float(course_now_rad), cfg.delay_base_s * speed_mps
+            chi = swept_chi(uniq, chi0, s, delay_m, float(R))
+            g = self.grid
+            first = swept_free(uniq, np.sin(chi), np.cos(chi), s, np.arange(len(s)) * step, float(own_m[0]),
+                               float(own_m[1]), chi0, math.sin(chi0), math.cos(chi0), math.cos(chi0), -math.sin(chi0),
+                               delay_m, float(R), float(self.lateral_m), g.blocked, float(g.east0_m),
+                               float(g.north0_m), float(g.cell_m), float(L))
+            return first[inv]
         lat = self.lateral_m
         ne, nn = np.cos(chi) * lat, -np.sin(chi) * lat
         blocked = self.grid.is_blocked(e, n) | self.grid.is_blocked(e + ne, n + nn) | self.grid.is_blocked(e - ne, n - nn)

@@ -5,7 +5,11 @@ velocity obstacles*, IJRR 17(7)), time-truncated and with the manoeuvre delay of
 the swept path is a straight-arc-straight (Dubins-like) manoeuvre on the turning circle. The planner
 that uses them is :mod:`pytest_mass_baseline.cdca`. The candidate x obstacle distances are one numba pass
 (``_vo_kernel``) with the IEEE operations of the NumPy form it replaced, in its order: the results are
-bit-identical (``tests/test_stack_vo_kernel.py`` keeps the NumPy form as the oracle).
+bit-identical (``tests/test_stack_vo_kernel.py`` keeps the NumPy form as the oracle). The chart check of the swept
+paths is two passes (``swept_chi``, ``swept_free``: the points of ``swept_path`` and the grid lookups of
+``OccupancyGrid.is_blocked``, stopping each path at its first blocked sample) around NumPy's ``sin`` and ``cos`` of
+the courses along the paths, once each where the NumPy form took each three times (oracle:
+``tests/test_cdca_kernels.py``).
 """
 
 from __future__ import annotations
@@ -276,4 +280,65 @@ def candidate_delay(course, speed, chi_now, u_now, base_s, two_rate, t_speed):  
         a = base_s + abs((course[k] - chi_now - (-math.pi)) % _TWO_PI + (-math.pi)) / two_rate
         b = t_speed * abs(speed[k] - u_now) / u_now
         out[k] = a if (a >= b or a != a) else b  # np.maximum (NaN propagates)
+    return out
+
+
+@njit(cache=True)
+def swept_chi(courses, chi0, s, delay_m, R):  # pragma: no cover - jit
+    """The course along each swept path of :func:`swept_path` (U, S): ``chi0 + sig clip((s - delay) / R, 0, |dchi|)``
+    with ``dchi = wrap_angle(courses - chi0)`` (the array form) and ``sig`` its sign (+1 at 0)."""
+    U, S = courses.shape[0], s.shape[0]
+    chi = np.empty((U, S))
+    for u in range(U):
+        d = (courses[u] - chi0 - (-math.pi)) % _TWO_PI + (-math.pi)
+        sig = 1.0 if d >= 0.0 else -1.0
+        hi = abs(d)
+        for j in range(S):
+            x = (s[j] - delay_m) / R
+            t = x if (x >= 0.0 or x != x) else 0.0  # np.clip: max with 0, then min with |dchi|
+            t = t if (t <= hi or t != t) else hi
+            chi[u, j] = chi0 + sig * t
+    return chi
+
+
+@njit(cache=True)
+def _blocked(blocked, east0, north0, cell, e, n):  # pragma: no cover - jit
+    """``OccupancyGrid.is_blocked`` of one point: outside the grid, or its nearest cell (``np.rint``) blocked."""
+    c = np.rint((e - east0) / cell)
+    r = np.rint((n - north0) / cell)
+    ny, nx = blocked.shape
+    if not (r >= 0.0 and r < ny and c >= 0.0 and c < nx):
+        return True
+    return blocked[int(r), int(c)]
+
+
+@njit(cache=True)
+def swept_free(courses, sn, cs, s, s_row, own_e, own_n, chi0, h0e, h0n, n0e, n0n, delay_m, R, lat, blocked, east0,
+               north0, cell, length_m):  # pragma: no cover - jit
+    """Free distance of each swept path (``VelocityObstacleCDCA.static_free_distance`` with the turn): the sample
+    points of :func:`swept_path` (its operations in its order, with NumPy's ``sin``/``cos`` of ``chi``), the centre
+    line and both lines at ``lat``; the first sample where any of the three is blocked stops the row."""
+    U, S = sn.shape
+    out = np.empty(U)
+    p1e, p1n = own_e + delay_m * h0e, own_n + delay_m * h0n
+    for u in range(U):
+        d = (courses[u] - chi0 - (-math.pi)) % _TWO_PI + (-math.pi)
+        sig = 1.0 if d >= 0.0 else -1.0
+        arc = abs(d) * R
+        ce, cn = p1e + sig * R * n0e, p1n + sig * R * n0n
+        out[u] = length_m
+        for j in range(S):
+            sj = s[j]
+            e = ce - sig * R * cs[u, j]
+            n = cn + sig * R * sn[u, j]
+            if sj < delay_m:
+                e, n = own_e + sj * h0e, own_n + sj * h0n
+            if sj > delay_m + arc:
+                rest = sj - delay_m - arc
+                e, n = e + rest * sn[u, j], n + rest * cs[u, j]
+            ne, nn = cs[u, j] * lat, -sn[u, j] * lat
+            if (_blocked(blocked, east0, north0, cell, e, n) or _blocked(blocked, east0, north0, cell, e + ne, n + nn)
+                    or _blocked(blocked, east0, north0, cell, e - ne, n - nn)):
+                out[u] = s_row[j]  # np.arange(S) * step
+                break
     return out

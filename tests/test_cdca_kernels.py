@@ -1,7 +1,7 @@
 """The CDCA's compiled decision (pytest_mass_baseline.cdca_kernels) against the Python/NumPy form it replaced, bit for bit.
 
-``_Former`` below is ``VelocityObstacleCDCA.decide`` and its ``_obstacle_cost``, ``_rule_cost``,
-``_overtaking_cost``, ``_closing`` and ``_select`` before the kernels (commit 97e832e), kept as the oracle (its
+``_Former`` below is ``VelocityObstacleCDCA.decide`` and its ``static_free_distance``, ``_obstacle_cost``,
+``_rule_cost``, ``_overtaking_cost``, ``_closing`` and ``_select`` before the kernels (commit 97e832e), kept as the oracle (its
 own kernels, ``vo_min_distance``, ``obstacle_terms``, ``candidate_delay``, have their NumPy oracles in
 tests/test_stack_vo_kernel.py and tests/test_stack_scan_kernels.py). The compiled form does the same IEEE
 operations in the same order, so every decision must be identical (course and speed to the last bit, the flags,
@@ -19,7 +19,12 @@ import pytest
 from pytest_mass_baseline.awareness import closes_ahead
 from pytest_mass_baseline.cdca import GIVE_WAY, CDCAConfig, Decision, Obstacle, VelocityObstacleCDCA
 from pytest_mass_baseline.cdca_kernels import pairwise_sum
-from pytest_mass_baseline.velocity_obstacles import candidate_delay, obstacle_terms, vo_min_distance
+from pytest_mass_baseline.velocity_obstacles import (
+    candidate_delay,
+    obstacle_terms,
+    swept_path,
+    vo_min_distance,
+)
 
 import pytest_mass
 from pytest_mass.interfaces import OccupancyGrid, wrap_angle
@@ -27,6 +32,31 @@ from pytest_mass.interfaces import OccupancyGrid, wrap_angle
 
 class _Former(VelocityObstacleCDCA):
     """The planner's decision before the kernels (the oracle)."""
+
+    def static_free_distance(self, own_m: tuple[float, float], courses_rad: np.ndarray,
+                             course_now_rad: float | None = None, speed_mps: float = 0.0) -> np.ndarray:
+        cfg = self.config
+        L = cfg.static_horizon_m
+        courses_rad = np.asarray(courses_rad, float)
+        if self.grid is None:
+            return np.full(len(courses_rad), L)
+        step = self.grid.cell_m / 2.0
+        uniq, inv = np.unique(np.round(courses_rad, 9), return_inverse=True)
+        if course_now_rad is None:
+            s = np.arange(0.0, L + step / 2.0, step)[None, :]
+            e = own_m[0] + np.sin(uniq)[:, None] * s
+            n = own_m[1] + np.cos(uniq)[:, None] * s
+            chi = np.broadcast_to(uniq[:, None], e.shape)
+            s_row = s[0]
+        else:
+            R = max(speed_mps / cfg.turn_rate_rps, cfg.turn_radius_min_m)
+            e, n, chi = swept_path(own_m, course_now_rad, uniq, L, step, R, cfg.delay_base_s * speed_mps)
+            s_row = np.arange(e.shape[1]) * step
+        lat = self.lateral_m
+        ne, nn = np.cos(chi) * lat, -np.sin(chi) * lat
+        blocked = self.grid.is_blocked(e, n) | self.grid.is_blocked(e + ne, n + nn) | self.grid.is_blocked(e - ne, n - nn)
+        first = np.where(blocked.any(axis=1), s_row[np.argmax(blocked, axis=1)], L)
+        return first[inv]
 
     def decide(self, own_m: tuple[float, float], route_course_rad: float, route_speed_mps: float,
                obstacles: list[Obstacle], horizon_s: float | None = None,
@@ -265,3 +295,23 @@ def test_pairwise_sum_is_numpys(n: int) -> None:
     rng = np.random.default_rng(n)
     a = rng.uniform(0.0, 1.0, (5, n)) * (rng.random((5, n)) < 0.5)
     assert [pairwise_sum(np.ascontiguousarray(row), n) for row in a] == a.sum(axis=1).tolist()
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_swept_free_distance_is_the_former_one(seed: int) -> None:
+    """The swept-path check (``swept_chi``, NumPy's sin/cos, ``swept_free``) against the former NumPy form, on
+    random charts, speeds (turn radius and rudder delay), current courses and half beams."""
+    rng = np.random.default_rng(100 + seed)
+    blocked = rng.random((150, 150)) < rng.choice((0.0005, 0.003, 0.02))
+    blocked[:, int(rng.integers(60, 150)):] = bool(seed % 2)
+    grid = OccupancyGrid(blocked, -3700.0, -3700.0, float(rng.choice((10.0, 25.0, 50.0))), 10.0)
+    cfg = CDCAConfig(static_horizon_m=float(rng.choice((800.0, 2500.0))))
+    half = float(rng.uniform(5.0, 30.0))
+    new, old = VelocityObstacleCDCA(cfg, grid, half_beam_m=half), _Former(cfg, grid, half_beam_m=half)
+    course = wrap_angle(float(rng.uniform(0.0, 2.0 * math.pi)) + np.repeat(np.radians(np.arange(-150.0, 151.0, 5.0)), 3), 0.0)
+    for _ in range(5):
+        own = (float(rng.uniform(-400.0, 400.0)), float(rng.uniform(-400.0, 400.0)))
+        chi_now, speed = float(rng.uniform(-4.0, 8.0)), float(rng.choice((0.0, 2.0, 5.0, 11.0)))
+        got = new.static_free_distance(own, course, chi_now, speed)
+        want = old.static_free_distance(own, course, chi_now, speed)
+        assert got.tobytes() == want.tobytes()
