@@ -31,7 +31,17 @@ from .control import HeadingAutopilot, HeadingAutopilotConfig, SpeedController, 
 from .fusion import Tracker, TrackerConfig
 from .guidance import ILOSGuidance
 from .navigation import OwnShipFilter
-from .perstep import HDG, N_STATE, pack, params, unpack
+from .perstep import (
+    HDG,
+    N_STATE,
+    Q_GUIDANCE,
+    Q_HEADER,
+    Q_TARGETS,
+    pack,
+    params,
+    quiet_step,
+    unpack,
+)
 from .perstep import control as kernel_control
 from .perstep import step as kernel_step
 from .planning import GlobalPlanner, segment_free
@@ -166,7 +176,14 @@ class BaselineStack:
         self._last_cdca_s = -math.inf
         self._last_tcpa: dict[int, float] = {}
         # the per-step kernel's state (perstep.py); the objects above hold it on the Python steps
-        self._x = np.zeros(N_STATE)
+        # the quiet-step state (quiet_kernel): a header, then _x (a view of it), P and the segment tables it was
+        # built for
+        self._quiet = np.zeros(Q_HEADER + N_STATE)
+        self._x = self._quiet[Q_HEADER:Q_HEADER + N_STATE]
+        self._quiet_of: tuple[object, ...] = (None, None, None)
+        cls = type(self)
+        self._quiet_ok = (cls.step is BaselineStack.step and cls.telemetry is BaselineStack.telemetry
+                          and cls._kernel_step is BaselineStack._kernel_step)
         self._p = params(self)  # again at the first step, after a subclass' reset
         self._seg: dict[str, np.ndarray] = {}
         self._seg_of: dict[str, list] = {}
@@ -245,6 +262,32 @@ class BaselineStack:
         rpm = self.speed_ctl.update(u_d, speed, dt)
         self._pack()
         return Command(rudder, rpm)
+
+    def quiet_kernel(self) -> tuple[int, np.ndarray] | None:
+        """The compiled form of the quiet steps (``pytest_mass.interfaces.QuietSteps``): the address of
+        ``perstep.quiet_step`` and its state, when the next ordinary step would run the per-step kernel anyway and
+        no subclass changes ``step``, ``telemetry`` or ``_kernel_step``; else None. The state holds the kernel's
+        arrays (``_x`` is a view of it; ``_p`` and the segment tables are copied in when they change)."""
+        if not (self._fast and self._quiet_ok):
+            return None
+        q, of = self._quiet, self._quiet_of
+        if of[0] is not self._p or of[1] is not self._seg_route or of[2] is not self._seg_reroute:
+            head = np.array((N_STATE, len(self._p), len(self._seg_route), len(self._seg_reroute)), float)
+            q = self._quiet = np.concatenate((head, np.zeros(Q_HEADER - len(head)), self._x, self._p,
+                                              self._seg_route.ravel(), self._seg_reroute.ravel()))
+            self._x = q[Q_HEADER:Q_HEADER + N_STATE]
+            self._quiet_of = (self._p, self._seg_route, self._seg_reroute)
+        f = self.fusion
+        q[Q_TARGETS:Q_HEADER] = (bool(f.targets), self._last_scan_s, self.scan_period_s, f._last_tick_s,
+                                 self.guidance_heading_rad, self.desired_heading_rad, self.desired_speed_mps)
+        return quiet_step.address, q
+
+    def quiet_done(self, t_s: float) -> None:
+        """After quiet steps: what :meth:`_kernel_step` leaves besides ``_x`` (which the kernel changed in place)."""
+        q = self._quiet
+        self.guidance_heading_rad, self.desired_heading_rad, self.desired_speed_mps = q[Q_GUIDANCE:Q_HEADER].tolist()
+        self.t_s = float(t_s)
+        self.tracks_updated = False
 
     def telemetry(self) -> Telemetry:
         x = self._x  # the own-ship estimate after either kind of step

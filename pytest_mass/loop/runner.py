@@ -38,7 +38,7 @@ import threading
 import time
 from dataclasses import replace
 from math import hypot, isfinite
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -51,6 +51,7 @@ from pytest_mass.interfaces import (
     Stack,
     Telemetry,
 )
+from pytest_mass.loop.quiet import BAD_COMMAND, GOAL, SHIP_ERROR, QuietLoop
 from pytest_mass.loop.sensing import SensorSuite
 from pytest_mass.scenario.schema import Scenario
 from pytest_mass.sensors.radar import RadarScan
@@ -196,13 +197,10 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
     # makes a new array every step would otherwise fill the collector's young generation with them)
     plans: tuple[list[float], list[np.ndarray], list[float], list[np.ndarray]] = ([], [], [], [])
     global_t, global_wp, reroute_t, reroute_wp = (x.append for x in plans)
-    ndarray, no_waypoints = np.ndarray, _NO_WAYPOINTS
     goal = own.goal_m
     goal_r2 = own.goal_radius_m**2
 
-    n = n_max
-    i = -1
-    t = 0.0
+    n, i, t, resume = n_max, -1, 0.0, 0  # resume: the quiet-step kernel has done the steps before this one
     where = "reset"
     obs: Observation | None = None
     # one kernel call per step advances the ship and reads (and records) its new state
@@ -213,8 +211,21 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
     try:
         nav = nav_now()
         stack.reset(context)
+        quiet = QuietLoop.for_run(stack, suite, ship, tr, open_sea, dt, goal, goal_r2)
         for i in range(n_max):
+            if i < resume:
+                continue
             t = i * dt
+            if quiet is not None and i:  # quiet steps in one kernel call, up to the next event (loop/quiet.py)
+                resume, why, nav = quiet.run(i, nav, n_max)
+                if why == GOAL:
+                    n = resume
+                    break
+                if why in (BAD_COMMAND, SHIP_ERROR):  # step resume was done: raise as the Python step would
+                    i, t, obs = resume, resume * dt, _Observed(resume * dt)
+                    _raise_quiet_stop(why, quiet.command, stack, ship, t)
+                if resume > i:
+                    continue
             _, e, nn, h, vn, ve, cog, u_i, r_i, roll_i, rud_i, rpm_i = nav
             sog[i] = s = hypot(vn, ve)
             depth[i] = d = inf if open_sea else depth_at(e, nn)
@@ -245,15 +256,9 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
                     trk_rows.append((t, trk.track_id, trk.position_m, trk.velocity_mps, trk.covariance, trk.confirmed,
                                      trk.tcpa_s, trk.dcpa_m, trk.encounter))
             if tel.global_path_m is not last_global:
-                last_global = tel.global_path_m
-                global_t(t)
-                global_wp(no_waypoints if type(last_global) is ndarray and not last_global.size
-                          else _waypoints(last_global))
+                last_global = _plan_change(tel.global_path_m, t, global_t, global_wp)
             if tel.reroute_m is not last_reroute:
-                last_reroute = tel.reroute_m
-                reroute_t(t)
-                reroute_wp(no_waypoints if type(last_reroute) is ndarray and not last_reroute.size
-                           else _waypoints(last_reroute))
+                last_reroute = _plan_change(tel.reroute_m, t, reroute_t, reroute_wp)
             if (e - goal_e) ** 2 + (nn - goal_n) ** 2 <= goal_r2:
                 n = i + 1
                 break
@@ -270,6 +275,27 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
         dog.cancel()
     return suite.record(_finish(tr, n, draft, scans, trk_rows, ship.record, plans))
 
+
+class _Observed(NamedTuple):
+    """What the crash bookkeeping reads of the last observation (``t_s``) after a quiet step."""
+
+    t_s: float
+
+
+def _raise_quiet_stop(why: int, command: tuple[float, float], stack: Stack, ship: S175, t: float) -> None:
+    """Raise what the Python step would have raised at ``t`` for a quiet-step stop ``why`` (``BAD_COMMAND``:
+    the seam's contract error; ``SHIP_ERROR``: the ship's step error, in open sea)."""
+    if why == SHIP_ERROR:
+        ship.raise_step_error(command[0], command[1], t, math.inf)
+    raise StackContractError(stack, "step", t, Command(*command), _COMMAND)
+
+
+def _plan_change(path: Any, t: float, append_t: Any, append_wp: Any) -> Any:
+    """Record a plan change at ``t`` (the time and the waypoints, ``_waypoints``; an empty array as
+    ``_NO_WAYPOINTS``) and return ``path`` (the runner compares the next step's plan with it by identity)."""
+    append_t(t)
+    append_wp(_NO_WAYPOINTS if type(path) is np.ndarray and not path.size else _waypoints(path))
+    return path
 
 _NO_WAYPOINTS = np.zeros((0, 2))
 """The recorded form of every empty plan (shared: an empty array has nothing to change)."""

@@ -169,7 +169,7 @@ class SensorSuite:
                 self.scans.append(scan)
         ais: tuple[AisReport, ...] = ()
         if t >= self._ais_due:
-            ais = self._ais(i, t, np.array((east_m, north_m)) if pos is None else pos)
+            ais = self._ais(i, t, pos, east_m, north_m)
         sightings: tuple[Sighting, ...] = ()
         if t >= self._look_due:
             sightings = self._look(i, t, np.array((east_m, north_m)) if pos is None else pos)
@@ -177,15 +177,27 @@ class SensorSuite:
             self._tr.gnss_position_m[i] = reading.position_m
         return Observation(t, reading, detections, ais, sightings)
 
-    def _ais(self, i: int, t: float, pos: np.ndarray) -> tuple[AisReport, ...]:
+    def quiet_until_s(self) -> float:
+        """The first time at which a step is not quiet for the sensors (a radar scan, an AIS delivery or a look
+        due: :meth:`observe`'s tests are ``t >= quiet_until_s()``); faults are the caller's test."""
+        return min(self._scan_due_s, self._ais_due, self._look_due)
+
+    def _ais(self, i: int, t: float, pos: np.ndarray | None, east_m: float, north_m: float
+             ) -> tuple[AisReport, ...]:
+        """The AIS reports of this step: a schedule check with the targets' states when one is due, else the
+        pending reports only (``pos``: the own position as an array, or None to make one if needed)."""
         sim = self.ais
         assert sim is not None
-        got = sim.step(t, self._pos[:, i], self._hdg[:, i], self._spd[:, i], self._yaw[:, i], pos)
+        if t >= sim.schedule_due_s:
+            got = sim.step(t, self._pos[:, i], self._hdg[:, i], self._spd[:, i], self._yaw[:, i],
+                           np.array((east_m, north_m)) if pos is None else pos)
+        else:
+            got = sim.deliver(t)
         self._ais_due = sim.next_due_s()
-        if self.faults.any:
+        if self._faults_any:
             got = self.faults.ais(got, self.frame.to_lonlat)
         self.ais_rows.extend(got)
-        return tuple(x.report for x in got)
+        return tuple([x.report for x in got])
 
     def _look(self, i: int, t: float, pos: np.ndarray) -> tuple[Sighting, ...]:
         lk = self.lookout

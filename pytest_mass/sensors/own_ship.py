@@ -82,6 +82,7 @@ class OwnShipSensors:
         self._scale = np.array([c.gnss_sigma_m, c.gnss_sigma_m, c.sog_sigma_mps, 1.0, self._gyro, self._rate,
                                 c.log_sigma_mps, self._rudder, c.shaft_rpm_sigma])
         self._noise: list[tuple[float, ...]] = []  # a block of scaled normal rows, as floats (cheap to index)
+        self._noise_array = np.zeros((0, 9))
         self._k = 0
         self._reads0 = 0  # reads before the current block
         self._next_fix_s = -math.inf
@@ -96,7 +97,9 @@ class OwnShipSensors:
         self._reads0 += len(self._noise)
         # rows as tuples of floats: the collector untracks them at once, where lists of a long-lived block
         # would be promoted to its oldest generation and bring on full collections of the whole heap
-        self._noise = list(zip(*(self.rng.standard_normal((self._BLOCK, 9)) * self._scale).T.tolist(), strict=True))
+        block = self.rng.standard_normal((self._BLOCK, 9)) * self._scale
+        self._noise_array = block  # the same rows as an array, for the runner's quiet-step kernel (loop/quiet.py)
+        self._noise = list(zip(*block.T.tolist(), strict=True))
         self._k = 0
 
     def read(self, t_s: float, position_m, heading_rad: float, sog_mps: float, cog_rad: float,
