@@ -24,14 +24,13 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-from pytest_mass import interfaces
-from pytest_mass.interfaces import QuietSteps, cpython_hypot, wrap_angle
+from pytest_mass.interfaces import QUIET_OUT, QuietSteps, cpython_hypot, wrap_angle
 from pytest_mass.world import s175_kernels
 from pytest_mass.world.numba_cache import drop_stale_kernel_cache
 from pytest_mass.world.s175_kernels import advance_buffer
 
 # the kernel compiles the S175's step and the seam's helpers into itself (see numba_cache)
-drop_stale_kernel_cache(__file__, s175_kernels.__file__, interfaces.__file__)
+drop_stale_kernel_cache(__file__, s175_kernels.__file__, cpython_hypot.__code__.co_filename)
 
 _vec = types.float64[::1]
 _ptr = types.CPointer(types.float64)
@@ -187,7 +186,7 @@ class QuietLoop:
         self.stack, self.suite, self.own = stack, suite, suite.own
         self.ship_buf = ship._buf
         self.nav = np.empty(12)
-        self.out = np.zeros(len(interfaces.QUIET_OUT))
+        self.out = np.zeros(len(QUIET_OUT))
         self.fixes = np.empty((MAX_STEPS, 3))
         self.fix = np.empty(N_FIX_STATE)
         self.run_vec = np.array([dt_s, 0.0, float(goal_m[0]), float(goal_m[1]), float(goal_r2)])
