@@ -263,6 +263,18 @@ class AisSimulator:
         if t >= self._earliest_s:
             self._schedule(t, positions_m, headings_rad, speeds_mps, yaw_rates_rad_s, own_position_m,
                            courses_rad)
+        return self.deliver(t)
+
+    @property
+    def schedule_due_s(self) -> float:
+        """Time of the next schedule check; before it :meth:`step` only hands out pending reports
+        (:meth:`deliver`, which needs none of the targets' states)."""
+        return self._earliest_s
+
+    def deliver(self, t_s: float) -> list[AisReception]:
+        """The pending reports received by ``t_s``, in order of reception time (no schedule check)."""
+        t = float(t_s)
+        pending = self._pending
         k = 0
         while k < len(pending) and pending[k].report.t_rx_s <= t:
             k += 1
