@@ -258,10 +258,15 @@ class VelocityObstacleCDCA:
     @staticmethod
     def _rows(obstacles: list[Obstacle]) -> np.ndarray:
         """(N, 12) float rows of the obstacles, the columns of :mod:`pytest_mass_baseline.cdca_kernels` (one pass)."""
-        code = ENCOUNTER_CODE
-        return np.array([(*o.position_m, *o.velocity_mps, o.sigma_pos_m, code.get(o.encounter, 0.0), o.active,
-                          o.forbid_side, o.ref_course_rad, o.tcpa_now_s, o.close_quarters, o.min_range_m)
-                         for o in obstacles], float).reshape(-1, N_COLS)
+        code = ENCOUNTER_CODE.get
+        flat: list = []
+        ext = flat.extend
+        for o in obstacles:  # one flat list: NumPy converts it faster than a list of tuples
+            ext(o.position_m)
+            ext(o.velocity_mps)
+            ext((o.sigma_pos_m, code(o.encounter, 0.0), o.active, o.forbid_side, o.ref_course_rad, o.tcpa_now_s,
+                 o.close_quarters, o.min_range_m))
+        return np.array(flat, float).reshape(-1, N_COLS)
 
     def _call_scalars(self, own_m: tuple[float, float], route_speed_mps: float, horizon: float,
                       own_vel_mps: tuple[float, float] | None, route_point_m: tuple[float, float] | None,
