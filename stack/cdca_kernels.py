@@ -25,10 +25,13 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+from pytest_mass.interfaces import wrap_angle
+
 from .scan_kernels import drop_stale_cache, py_hypot
 from .velocity_obstacles import candidate_grid, resolve_kernel
 
-drop_stale_cache(__file__, *(str(Path(__file__).with_name(f)) for f in ("scan_kernels.py", "velocity_obstacles.py")))
+drop_stale_cache(__file__, wrap_angle.__code__.co_filename,
+                 *(str(Path(__file__).with_name(f)) for f in ("scan_kernels.py", "velocity_obstacles.py")))
 
 # columns of the obstacle rows (VelocityObstacleCDCA._rows)
 PE, PN, VE, VN, SIGMA, ENC, ACTIVE, FORBID, REF, TCPA_NOW, CQ, MIN_RANGE = range(12)

@@ -21,6 +21,11 @@ from numba import njit
 
 from pytest_mass.interfaces import wrap_angle
 
+from .scan_kernels import drop_stale_cache
+
+# the kernels below compile the seam's wrap_angle into themselves (see scan_kernels.drop_stale_cache)
+drop_stale_cache(__file__, wrap_angle.__code__.co_filename)
+
 
 @njit(cache=True, inline="always")
 def _segment_min(p0e, p0n, we, wn, t_max):  # pragma: no cover - jit
