@@ -25,7 +25,7 @@ from numba import njit
 
 from pytest_mass import interfaces
 
-from .scan_kernels import cpa_geometry, cpa_sigma, drop_stale_cache, py_hypot, wrap
+from .scan_kernels import ais_pairs, cpa_geometry, cpa_sigma, drop_stale_cache, py_hypot, wrap
 
 drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")))
 
@@ -86,49 +86,23 @@ def ais_costs(xa, Pa, xr, Pr, bound, gate):  # pragma: no cover - jit
     form). Raises ``np.linalg.LinAlgError`` where NumPy's solve does (a singular S)."""
     A, Rn = xa.shape[0], xr.shape[0]
     d2 = np.full((A, Rn), np.inf)
-    ia = np.empty(A * Rn, np.int64)
-    ir = np.empty(A * Rn, np.int64)
-    tr_r = np.empty(Rn)
-    for r in range(Rn):
-        tr_r[r] = ((Pr[r, 0, 0] + Pr[r, 1, 1]) + Pr[r, 2, 2]) + Pr[r, 3, 3]
-    n = 0
-    for a in range(A):
-        tr_a = ((Pa[a, 0, 0] + Pa[a, 1, 1]) + Pa[a, 2, 2]) + Pa[a, 3, 3]
-        for r in range(Rn):
-            yy = 0.0
-            for k in range(4):
-                y = xa[a, k] - xr[r, k]
-                yy = y * y if k == 0 else yy + y * y
-            if not yy > bound * (tr_a + tr_r[r]):
-                ia[n], ir[n] = a, r
-                n += 1
-    y = np.empty(4)
-    S = np.empty((4, 4))
+    ia, ir, ys, Ss = ais_pairs(xa, Pa, xr, Pr, bound)
+    n = ia.shape[0]
+    if not (np.isfinite(ys).all() and np.isfinite(Ss).all()):
+        return ia[:0], ir[:0], d2, 2
     for m in range(n):
-        a, r = ia[m], ir[m]
-        for k in range(4):
-            y[k] = xa[a, k] - xr[r, k]
-            for j in range(4):
-                S[k, j] = Pa[a, k, j] + Pr[r, k, j]
-        if not (np.isfinite(y).all() and np.isfinite(S).all()):
-            return ia[:0], ir[:0], d2, 2
-    for m in range(n):
-        a, r = ia[m], ir[m]
-        for k in range(4):
-            y[k] = xa[a, k] - xr[r, k]
-            for j in range(4):
-                S[k, j] = Pa[a, k, j] + Pr[r, k, j]
-        s = np.linalg.solve(S, y)
-        d2[a, r] = (y[0] * s[0] + y[2] * s[2]) + (y[1] * s[1] + y[3] * s[3])
+        y = ys[m]
+        s = np.linalg.solve(Ss[m], y)
+        d2[ia[m], ir[m]] = (y[0] * s[0] + y[2] * s[2]) + (y[1] * s[1] + y[3] * s[3])
     row = np.zeros(A, np.bool_)
     col = np.zeros(Rn, np.bool_)
     for m in range(n):
         a, r = ia[m], ir[m]
         if d2[a, r] <= gate:
             if row[a] or col[r]:
-                return ia[:n], ir[:n], d2, 1
+                return ia, ir, d2, 1
             row[a] = col[r] = True
-    return ia[:n], ir[:n], d2, 0
+    return ia, ir, d2, 0
 
 
 @njit(cache=True)
