@@ -28,7 +28,7 @@ from numba import njit
 from pytest_mass.interfaces import wrap_angle
 
 from .scan_kernels import drop_stale_cache, py_hypot
-from .velocity_obstacles import candidate_grid, resolve_kernel
+from .velocity_obstacles import candidate_costs, candidate_grid, resolve_kernel
 
 drop_stale_cache(__file__, wrap_angle.__code__.co_filename,
                  *(str(Path(__file__).with_name(f)) for f in ("scan_kernels.py", "velocity_obstacles.py")))
@@ -315,31 +315,11 @@ def decide_core(rows, keep, dchi, speed, course, sn, cs, free_dist, static_ok, q
     (:func:`_vo_terms`), the resolve time (``resolve_kernel``) of the active obstacles, the risk, port and side
     costs, the forbidden sides (:func:`_forbidden`) and the selection (:func:`_select`), as ``decide`` did."""
     C, M = course.shape[0], keep.shape[0]
-    # candidate_costs: velocities, per-candidate horizon, route and hysteresis cost
-    v_cand, h, cost = np.empty((C, 2)), np.empty(C), np.empty(C)
-    route_speed, m_speed = q[Q_ROUTE_U], q[Q_M_SPEED]
-    has_goal, ge, gn, goal_r, horizon = q[Q_HAS_GOAL] != 0.0, q[Q_GE], q[Q_GN], q[Q_GOAL_R], q[Q_HORIZON]
-    for k in range(C):
-        u, s, c = speed[k], sn[k], cs[k]
-        v_cand[k, 0] = u * s
-        v_cand[k, 1] = u * c
-        h[k] = horizon
-        if has_goal:
-            along = ge * s + gn * c
-            cross = abs(ge * c - gn * s)
-            if along > 0.0 and cross <= goal_r:
-                qq = along / (u if (u >= 0.1 or u != u) else 0.1)
-                h[k] = horizon if (horizon < qq or horizon != horizon) else qq
-        d = dchi[k]
-        r = (route_speed - u) / m_speed
-        j = par[C_W_COURSE] * (d * d) + par[C_W_SPEED] * (r * r)
-        if q[Q_HAS_PC] != 0.0:
-            w = (course[k] - q[Q_PC] - (-math.pi)) % _TWO_PI + (-math.pi)
-            j = j + par[C_W_HYST] * (w * w)
-        if q[Q_HAS_PS] != 0.0:
-            pp = (u - q[Q_PS]) / m_speed
-            j = j + par[C_W_HYST_SPEED] * (pp * pp)
-        cost[k] = j
+    route_speed = q[Q_ROUTE_U]
+    v_cand, h, cost = candidate_costs(dchi, speed, course, sn, cs, q[Q_HAS_GOAL] != 0.0, q[Q_GE], q[Q_GN],
+                                      q[Q_GOAL_R], q[Q_HORIZON], route_speed, q[Q_M_SPEED], par[C_W_COURSE],
+                                      par[C_W_SPEED], q[Q_HAS_PC] != 0.0, q[Q_PC], par[C_W_HYST],
+                                      q[Q_HAS_PS] != 0.0, q[Q_PS], par[C_W_HYST_SPEED])
     violation, free = np.zeros(C), np.ones(C, np.bool_)
     if M:
         p, vt, radius = np.empty((M, 2)), np.empty((M, 2)), np.empty(M)
