@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from numba import carray, cfunc, njit, types
+from pytest_mass_baseline.perstep import quiet_step
 
 import pytest_mass
 from pytest_mass.interfaces import QUIET_OUT, QUIET_READING, Command, QuietSteps, Telemetry, cpython_hypot
@@ -137,6 +138,8 @@ def test_the_seam_s_protocol_names_the_reading_and_the_output() -> None:
     assert len(QUIET_READING) == 11 and QUIET_READING[0] == "t_s" and QUIET_READING[-1] == "gnss_valid"
     assert QUIET_OUT[:2] == ("rudder_rad", "shaft_rpm") and len(QUIET_OUT) == 6
     assert isinstance(HoldNorth(), QuietSteps)
+    # the harness calls a kernel through its address with this C signature: the baseline's and this file's match it
+    assert quiet_step._sig == quiet.QUIET_SIGNATURE and _hold_kernel._sig == quiet.QUIET_SIGNATURE
 
 
 @pytest.mark.parametrize("decline", [False, True])
@@ -154,7 +157,7 @@ def test_a_non_finite_command_of_a_kernel_is_the_same_contract_error(monkeypatch
         with pytest.raises(StackContractError) as info:
             _run(_hold_case(), monkeypatch, on=True, stack=lambda q=q: HoldNorth(quiet=q, nan_after_s=101.35))
         errors.append(str(info.value))
-    assert errors[0] == errors[1] and "t = 101.4" in errors[0].replace("101.40", "101.4")
+    assert errors[0] == errors[1] and "step() at t = 101.4 s" in errors[0]
 
 
 def test_cpython_hypot_is_math_hypot() -> None:

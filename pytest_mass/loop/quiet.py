@@ -25,6 +25,18 @@ from numba import njit, types
 from numba.extending import intrinsic
 
 from pytest_mass.interfaces import QUIET_OUT, QuietSteps, cpython_hypot, wrap_angle
+from pytest_mass.sensors.own_ship import (
+    F_COG,
+    F_DUE,
+    F_E,
+    F_K,
+    F_N,
+    F_NEXT,
+    F_NFIX,
+    F_READS0,
+    F_SOG,
+    N_FIX_STATE,
+)
 from pytest_mass.world import s175_kernels
 from pytest_mass.world.numba_cache import drop_stale_kernel_cache
 from pytest_mass.world.s175_kernels import advance_buffer
@@ -58,18 +70,16 @@ def _call_kernel(typingctx, address, state, reading, out):  # noqa: ANN001, ANN2
 
     return sig, codegen
 
-DONE, EVENT, REFILL, DECLINED, LIMIT, GOAL, BAD_COMMAND, SHIP_ERROR = range(8)
-"""Why :func:`quiet_run` stopped: the stretch ran to its end (``DONE`` is not used: ``LIMIT`` is the end of
-``max_steps`` or of the run); an event is due; the noise block is used up; the stack's kernel declined the
-step; the goal is reached; the command is not finite; the ship's step failed."""
+LIMIT, EVENT, REFILL, DECLINED, GOAL, BAD_COMMAND, SHIP_ERROR = range(7)
+"""Why :func:`quiet_run` stopped: the end of the stretch (``max_steps`` or the run); an event is due; the noise
+block is used up; the stack's kernel declined the step; the goal is reached; the command is not finite; the
+ship's step failed."""
 
-# the fix state vector of the own-ship sensors (OwnShipSensors' attributes of the same names)
-F_NEXT, F_DUE, F_E, F_N, F_SOG, F_COG, F_K, F_READS0, F_NFIX = range(9)
-N_FIX_STATE = 9
 # the sensor constants (OwnSensorConfig: gnss_period_s, sog_sigma_mps; the COG sigma in rad)
 C_PERIOD, C_SOG_SIGMA, C_COG_SIGMA = range(3)
-# the run vector: dt, the event threshold, the goal, ...
-R_DT, R_STOP_T, R_GOAL_E, R_GOAL_N, R_GOAL_R2 = range(5)
+# the run vector: dt, the event threshold, the goal, and 2.0 (the goal test's exponent, passed at run time so
+# that LLVM does not fold pow(d, 2.0) into d * d: CPython's d ** 2 is the C library's pow)
+R_DT, R_STOP_T, R_GOAL_E, R_GOAL_N, R_GOAL_R2, R_TWO = range(6)
 
 _hypot = njit(cache=True)(cpython_hypot)
 _wrap = njit(cache=True)(wrap_angle)
@@ -92,7 +102,7 @@ def quiet_run(fn, state, ship_buf, nav, i0, i_end, run, noise, fix, const, fixes
     ``ca`` and ``restricted`` of each step repeat the step before ``i0`` (the stack changes them only in
     ``step``)."""
     dt, stop_t = run[R_DT], run[R_STOP_T]
-    goal_e, goal_n, goal_r2 = run[R_GOAL_E], run[R_GOAL_N], run[R_GOAL_R2]
+    goal_e, goal_n, goal_r2, two = run[R_GOAL_E], run[R_GOAL_N], run[R_GOAL_R2], run[R_TWO]
     ca_prev, restricted_prev = ca[i0 - 1], restricted[i0 - 1]
     reading = np.empty(11)
     for i in range(i0, i_end):
@@ -147,7 +157,7 @@ def quiet_run(fn, state, ship_buf, nav, i0, i_end, run, noise, fix, const, fixes
         ca[i] = ca_prev
         stack_pos[i, 0], stack_pos[i, 1] = out[4], out[5]
         restricted[i] = restricted_prev
-        if math.pow(e - goal_e, 2.0) + math.pow(n - goal_n, 2.0) <= goal_r2:
+        if math.pow(e - goal_e, two) + math.pow(n - goal_n, two) <= goal_r2:
             return i + 1, GOAL
         got = advance_buffer(ship_buf, rud_c, rpm_c, t, math.inf)
         if got[0] != 0.0:
@@ -155,23 +165,6 @@ def quiet_run(fn, state, ship_buf, nav, i0, i_end, run, noise, fix, const, fixes
         for c in range(12):
             nav[c] = got[c]
     return i_end, LIMIT
-
-
-def fix_state(own, fix: np.ndarray) -> None:  # noqa: ANN001 - an OwnShipSensors
-    """``own``'s read and fix state into the vector ``fix`` (``F_NFIX`` = 0)."""
-    pos = own._fix_pos
-    fix[:] = (own._next_fix_s, own._fix_due_s, pos[0], pos[1], own._fix_sog, own._fix_cog, own._k, own._reads0, 0.0)
-
-
-def take_fix_state(own, fix: np.ndarray, fixes: np.ndarray) -> None:  # noqa: ANN001 - an OwnShipSensors
-    """The vector ``fix`` back into ``own``, and the new fixes (rows ``0 .. fix[F_NFIX] - 1``) appended."""
-    nxt, due, e, n, sog, cog, k, _, n_new = fix.tolist()
-    own._k = int(k)
-    if n_new:
-        own._next_fix_s, own._fix_due_s = nxt, due
-        own._fix_pos = np.array((e, n))
-        own._fix_sog, own._fix_cog = sog, cog
-        own.fixes.extend((int(a), b, c) for a, b, c in fixes[:int(n_new)].tolist())
 
 
 MAX_STEPS = 1024
@@ -189,9 +182,9 @@ class QuietLoop:
         self.out = np.zeros(len(QUIET_OUT))
         self.fixes = np.empty((MAX_STEPS, 3))
         self.fix = np.empty(N_FIX_STATE)
-        self.run_vec = np.array([dt_s, 0.0, float(goal_m[0]), float(goal_m[1]), float(goal_r2)])
+        self.run_vec = np.array([dt_s, 0.0, float(goal_m[0]), float(goal_m[1]), float(goal_r2), 2.0])
         c = self.own.config
-        self.const = np.array([c.gnss_period_s, c.sog_sigma_mps, self.own._cog])
+        self.const = np.array([c.gnss_period_s, c.sog_sigma_mps, self.own.cog_sigma_rad])
         self.cols = (tr.own_sog_mps, tr.depth_m, tr.rudder_cmd_rad, tr.shaft_cmd_rpm, tr.desired_heading_rad,
                      tr.desired_speed_mps, tr.stack_position_m, tr.ca_active, tr.stack_restricted_visibility)
 
@@ -207,7 +200,7 @@ class QuietLoop:
         """From step ``i`` (> 0) with the ship's ``nav`` tuple: ``(first step not done, why, nav at it)``."""
         until = self.suite.quiet_until_s()
         own = self.own
-        if i * self.run_vec[R_DT] >= until or not own._noise:  # an event is due (or no noise block drawn yet)
+        if i * self.run_vec[R_DT] >= until or not len(own.noise_block):  # an event is due (or no block drawn yet)
             return i, EVENT, nav
         got = self.stack.quiet_kernel()
         if got is None:
@@ -215,13 +208,13 @@ class QuietLoop:
         address, state = got
         self.run_vec[R_STOP_T] = until
         fix = self.fix
-        fix_state(own, fix)
+        own.state_vector(fix)
         self.nav[:] = nav
         j, why = quiet_run(int(address), state, self.ship_buf, self.nav, i, min(n_max, i + MAX_STEPS), self.run_vec,
-                           own._noise_array, fix, self.const, self.fixes, *self.cols, self.out)
+                           own.noise_block, fix, self.const, self.fixes, *self.cols, self.out)
         done = j + (why in (BAD_COMMAND, SHIP_ERROR))  # those steps are the stack's already
         if done > i:
-            take_fix_state(own, fix, self.fixes)
+            own.take_state_vector(fix, self.fixes)
             self.stack.quiet_done((done - 1) * self.run_vec[R_DT])
         return j, why, tuple(self.nav.tolist())
 

@@ -28,17 +28,12 @@ def send(rec: rr.RecordingStream, entity: str, times_s: np.ndarray, columns: Ite
 
 def log_scalars(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: np.ndarray, *, name: str,
                 color: tuple[int, int, int, int] | None = None) -> None:
-    """A scalar series; non-finite samples (e.g. UKC in open sea) are left out."""
-    v = np.asarray(values, dtype=np.float64)
-    keep = np.isfinite(v)
-    if not keep.any():
-        return
-    rec.log(entity, rr.SeriesLines(names=name, colors=None if color is None else [color]), static=True)
-    send(rec, entity, t[keep], rr.Scalars.columns(scalars=v[keep]))
+    """A scalar series; non-finite samples (e.g. UKC in open sea) are left out (:func:`log_series` of one)."""
+    log_series(rec, entity, t, [values], names=[name], colors=None if color is None else [color])
 
 
 def log_series(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: list[np.ndarray], *, names: list[str],
-               colors: list[tuple[int, int, int, int]]) -> None:
+               colors: list[tuple[int, int, int, int]] | None) -> None:
     """Several scalar series of one plot as one entity, one scalar per series in each row (rerun's
     ``Scalars`` batch: one ``SeriesLines`` name and colour per series), so a plot is one chunk
     instead of one per series. Rows where no series is finite are left out; a non-finite sample of

@@ -60,6 +60,13 @@ class OwnSensorConfig:
         return cls(**values)
 
 
+F_NEXT, F_DUE, F_E, F_N, F_SOG, F_COG, F_K, F_READS0, F_NFIX = range(9)
+"""The sensors' read and fix state as a vector (:meth:`OwnShipSensors.state_vector`, for the runner's quiet-step
+kernel, ``loop/quiet.py``): next and due fix time, the fix (east, north, SOG, COG), the read index in the block,
+the reads before the block, and the number of new fixes the kernel wrote."""
+N_FIX_STATE = 9
+
+
 class OwnShipSensors:
     """Noisy own-ship readings from the true state (see module docstring).
 
@@ -91,6 +98,32 @@ class OwnShipSensors:
         self._fix_sog = 0.0
         self._fix_cog = 0.0
         self.fixes: list[tuple[int, float, float]] = []
+
+    @property
+    def noise_block(self) -> np.ndarray:
+        """The current block of scaled noise rows (the rows :meth:`read` uses), empty before the first read."""
+        return self._noise_array
+
+    @property
+    def cog_sigma_rad(self) -> float:
+        return self._cog
+
+    def state_vector(self, out: np.ndarray) -> None:
+        """The read and fix state into ``out`` (layout ``F_*``; ``F_NFIX`` = 0)."""
+        pos = self._fix_pos
+        out[:] = (self._next_fix_s, self._fix_due_s, pos[0], pos[1], self._fix_sog, self._fix_cog, self._k,
+                  self._reads0, 0.0)
+
+    def take_state_vector(self, state: np.ndarray, fixes: np.ndarray) -> None:
+        """A state vector back (after the kernel's reads), and its new fixes, rows ``0 .. state[F_NFIX] - 1`` of
+        ``fixes`` (read index, east, north), appended to :attr:`fixes`."""
+        nxt, due, e, n, sog, cog, k, _, n_new = state.tolist()
+        self._k = int(k)
+        if n_new:
+            self._next_fix_s, self._fix_due_s = nxt, due
+            self._fix_pos = np.array((e, n))
+            self._fix_sog, self._fix_cog = sog, cog
+            self.fixes.extend((int(a), b, c) for a, b, c in fixes[:int(n_new)].tolist())
 
     def _refill(self) -> None:
         # sigma * z, as the per-read products were (a product of two floats is the same either way round)
