@@ -17,6 +17,7 @@ from pytest_mass.interfaces import wrap_angle
 from pytest_mass.judge.colreg import ColregResult, evaluate_trace
 from pytest_mass.judge.colreg_pis import colreg_pis, gate_exemptions
 from pytest_mass.judge.hull import hull_corners, hull_distance_m, segment_point_distance
+from pytest_mass.judge.rowwise import row_norm
 from pytest_mass.trace import Trace
 
 CHATTER_GAP_S = 60.0
@@ -26,7 +27,7 @@ TRACK_MATCH_M = 500.0
 
 
 def _path_length(points: np.ndarray) -> float:
-    return float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum()) if len(points) > 1 else 0.0
+    return float(row_norm(np.diff(points, axis=0)).sum()) if len(points) > 1 else 0.0
 
 
 MIN_LEG_M = 10.0
@@ -88,7 +89,7 @@ def compute_pis(trace: Trace, *, goal_m: np.ndarray, goal_radius_m: float, restr
     r_own = math.hypot(trace.own_length_m / 2.0, trace.own_beam_m / 2.0)
     mpd_all, hull_all = math.inf, math.inf
     for k, tid in enumerate(trace.target_ids):
-        d = np.linalg.norm(trace.target_position_m[k] - pos, axis=1)
+        d = row_norm(trace.target_position_m[k] - pos)
         i_min = int(np.argmin(d))
         t_len, t_beam = float(trace.target_length_m[k]), float(trace.target_beam_m[k])
         # the hull distance is at least the centre distance less both half diagonals, so only the steps
@@ -171,6 +172,6 @@ def _track_rmse(trace: Trace) -> dict[str, float]:
     hdg = trace.target_heading_rad[k, idx]
     spd = trace.target_speed_mps[k, idx]
     v_true = np.stack([spd * np.sin(hdg), spd * np.cos(hdg)], axis=1)
-    e_vel = np.linalg.norm(v_true - trace.trk_velocity_mps[conf], axis=1)
+    e_vel = row_norm(v_true - trace.trk_velocity_mps[conf])
     return {"track_rmse_position_m": float(np.sqrt(np.mean(e_pos[ok] ** 2))),
             "track_rmse_velocity_mps": float(np.sqrt(np.mean(e_vel[ok] ** 2)))}

@@ -56,6 +56,7 @@ import numpy as np
 import rtamt
 
 from pytest_mass.interfaces import wrap_angle
+from pytest_mass.judge.rowwise import row_norm
 from pytest_mass.judge.thresholds import Threshold
 from pytest_mass.trace import Trace
 
@@ -309,7 +310,7 @@ def signals_from_arrays(t_s: np.ndarray, *, heading_rad: np.ndarray | None = Non
 
 def signals_from_trace(trace: Trace) -> dict[str, np.ndarray]:
     """All STL signals of a run (true trajectories), keyed by signal name, including ``t``."""
-    dist = {tid: np.linalg.norm(trace.target_position_m[k] - trace.own_position_m, axis=1)
+    dist = {tid: row_norm(trace.target_position_m[k] - trace.own_position_m)
             for k, tid in enumerate(trace.target_ids)}
     return signals_from_arrays(trace.t_s, heading_rad=trace.own_heading_rad, ca_active=trace.ca_active,
                                ukc_m=trace.ukc_m, speed_mps=trace.own_sog_mps, dist_m=dist)

@@ -16,6 +16,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from pytest_mass.judge.rowwise import column_max, column_min, rows_finite
 from pytest_mass.record.columns import TIMELINE, entity_part
 from pytest_mass.record.maps import nearby_features_m
 from pytest_mass.trace import Trace
@@ -30,7 +31,7 @@ def track_points_m(trace: Trace) -> np.ndarray:
     if len(trace.target_ids):
         pts.append(np.asarray(trace.target_position_m, np.float64).reshape(-1, 2))
     p = np.concatenate(pts)
-    return p[np.isfinite(p).all(axis=1)]
+    return p[rows_finite(p)]
 
 
 def map_bounds_m(trace: Trace, bathymetry: tuple[np.ndarray, float, float, float] | None = None,
@@ -42,11 +43,11 @@ def map_bounds_m(trace: Trace, bathymetry: tuple[np.ndarray, float, float, float
     p = track_points_m(trace)
     if len(p) == 0:
         return None
-    lo, hi = p.min(axis=0), p.max(axis=0)
+    lo, hi = column_min(p), column_max(p)
     if bathymetry is not None:
         near = nearby_features_m(bathymetry, (lo[0], hi[0], lo[1], hi[1]), FEATURE_REACH_M, max(shallow_m, 0.0))
         if len(near):
-            lo, hi = np.minimum(lo, near.min(axis=0)), np.maximum(hi, near.max(axis=0))
+            lo, hi = np.minimum(lo, column_min(near)), np.maximum(hi, column_max(near))
     center, span = 0.5 * (lo + hi), np.maximum(hi - lo, min_span_m) * (1.0 + 2.0 * margin)
     return (float(center[0] - span[0] / 2), float(center[0] + span[0] / 2),
             float(center[1] - span[1] / 2), float(center[1] + span[1] / 2))

@@ -14,6 +14,8 @@ import numpy as np
 import pyarrow as pa
 import rerun as rr
 
+from pytest_mass.judge.rowwise import rows_all, rows_any
+
 TIMELINE = "sim_time"
 """The duration timeline of every recording (seconds since the start of the run)."""
 
@@ -40,7 +42,7 @@ def log_series(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: list
     one series stays in its row as NaN."""
     v = np.column_stack([np.asarray(x, dtype=np.float64) for x in values])
     finite = np.isfinite(v)
-    keep = finite.any(axis=1)
+    keep = rows_any(finite)
     if not keep.any():
         return
     rec.log(entity, rr.SeriesLines(names=names, colors=colors), static=True)
@@ -55,7 +57,7 @@ def held_rows(values: np.ndarray) -> np.ndarray:
         return np.zeros(0, np.int64)
     v = np.asarray(values, dtype=np.float64).reshape(len(values), -1)
     same = (v[1:] == v[:-1]) | (np.isnan(v[1:]) & np.isnan(v[:-1]))
-    return np.r_[0, 1 + np.flatnonzero(~same.all(axis=1))]
+    return np.r_[0, 1 + np.flatnonzero(~rows_all(same))]
 
 
 def log_grouped_points(rec: rr.RecordingStream, entity: str, t: np.ndarray, pos: np.ndarray,

@@ -7,6 +7,7 @@ import numpy as np
 import rerun as rr
 
 from pytest_mass.interfaces import wrap_angle
+from pytest_mass.judge.rowwise import row_norm
 from pytest_mass.record.columns import log_scalars, log_series
 from pytest_mass.record.style import DESIRED_COLOR, OWN_COLOR, TARGET_COLORS, TRACK_COLORS, UKC_COLOR
 from pytest_mass.trace import Trace
@@ -34,7 +35,7 @@ def log_metrics(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
     ids = list(trace.target_ids)
     if ids:
         log_series(rec, "/metrics/distance_m", t,
-                   [np.linalg.norm(np.asarray(trace.target_position_m[k], np.float64) - own, axis=1)
+                   [row_norm(np.asarray(trace.target_position_m[k], np.float64) - own)
                     for k in range(len(ids))],
                    names=[f"{tid} [m]" for tid in ids], colors=[TARGET_COLORS[k % len(TARGET_COLORS)]
                                                                 for k in range(len(ids))])

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
+from pytest_mass.judge.rowwise import rows_finite
 from pytest_mass.record.columns import log_grouped_points, send, strips2d
 from pytest_mass.record.style import (
     CA_STATE_COLORS,
@@ -67,7 +68,7 @@ def log_stack(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
     psi = np.asarray(trace.desired_heading_rad, np.float64)
     v = np.nan_to_num(np.asarray(trace.desired_speed_mps, np.float64)) * DESIRED_ARROW_S
     vec = np.stack([v * np.sin(psi), v * np.cos(psi)], axis=-1)
-    ok = np.isfinite(vec).all(axis=1)
+    ok = rows_finite(vec)
     send(rec, "/stack/desired", t[ok], rr.Arrows2D.columns(origins=own[ok], vectors=vec[ok]))
     rec.log("/stack/desired", rr.Arrows2D.from_fields(colors=[DESIRED_COLOR], radii=[-1.0]), static=True)
     log_tracks(rec, trace)

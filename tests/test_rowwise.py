@@ -1,0 +1,41 @@
+"""``judge.rowwise``: each column-wise form gives NumPy's axis reduction bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pytest_mass.judge import rowwise
+
+
+def _samples(k: int) -> list[np.ndarray]:
+    rng = np.random.default_rng(19 + k)
+    wide = rng.standard_normal((5000, k)) * 10.0 ** rng.uniform(-8, 8, (5000, k))
+    special = np.array([[np.nan] * k, [np.inf] * k, [-np.inf] + [1.0] * (k - 1), [0.0] * k, [-0.0] * k,
+                        [1e308] * k, [5e-324] * k])
+    return [wide, special, np.concatenate([wide[:100], special])]
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_row_norm_is_numpys_norm(k: int) -> None:
+    for v in _samples(k):
+        np.testing.assert_array_equal(rowwise.row_norm(v), np.linalg.norm(v, axis=1), strict=True)
+        assert rowwise.row_norm(v).tobytes() == np.linalg.norm(v, axis=1).tobytes()
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_masks_and_extrema_are_numpys(k: int) -> None:
+    for v in _samples(k):
+        m = v > 0.0
+        np.testing.assert_array_equal(rowwise.rows_all(m), m.all(axis=1), strict=True)
+        np.testing.assert_array_equal(rowwise.rows_any(m), m.any(axis=1), strict=True)
+        np.testing.assert_array_equal(rowwise.rows_finite(v), np.isfinite(v).all(axis=1), strict=True)
+        assert rowwise.column_min(v).tobytes() == v.min(axis=0).tobytes()
+        assert rowwise.column_max(v).tobytes() == v.max(axis=0).tobytes()
+
+
+def test_wrong_shapes_are_refused() -> None:
+    with pytest.raises(ValueError, match=r"\(N, k\)"):
+        rowwise.row_norm(np.zeros(3))
+    with pytest.raises(ValueError, match=r"\(N, k\)"):
+        rowwise.rows_all(np.zeros((3, 0), bool))
