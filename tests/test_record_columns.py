@@ -10,7 +10,8 @@ import rerun as rr
 from rerun.chunk import RrdReader
 from rerun.components import LineStrip2DBatch
 
-from pytest_mass.record.columns import held_rows, strips2d
+from pytest_mass.record import columns
+from pytest_mass.record.columns import held_rows, log_style, strips2d
 from pytest_mass.record.metrics import log_metrics, log_track_series, signed_deg
 from pytest_mass.record.sensors import log_sensors
 from pytest_mass.record.stream import write_stream
@@ -127,3 +128,51 @@ def test_held_rows_keep_each_change_and_show_every_step(tmp_path: Path) -> None:
     latest = np.searchsorted(times, np.round(t * 1e9).astype(np.int64), side="right") - 1
     assert np.array_equal(logged[latest], gnss.astype(np.float32), equal_nan=True)  # rerun stores float32 points
     assert len(held_rows(np.zeros((0, 2)))) == 0
+
+
+def _static(path: Path) -> list[tuple[str, str, str]]:
+    out = []
+    for chunk in RrdReader(path).stream().to_chunks():
+        if chunk.is_static and not str(chunk.entity_path).startswith("/__"):
+            rb = chunk.to_record_batch()
+            out += [(str(chunk.entity_path), n, str(row)) for n, c in zip(rb.schema.names, rb.columns, strict=True)
+                    if not n.startswith("rerun.controls") for row in c.to_pylist()]
+    return sorted(out)
+
+
+STYLES = [
+    ("/a", rr.Points2D.from_fields, dict(colors=[(1, 2, 3, 255)], radii=[-3.0], labels=["own ship"],
+                                          show_labels=False)),
+    ("/b", rr.LineStrips2D.from_fields, dict(colors=[(9, 8, 7, 255)], radii=[-1.5])),
+    ("/c", rr.SeriesLines, dict(names=["SOG actual [m/s]", "desired [m/s]"], colors=[(1, 1, 1, 255), (2, 2, 2, 255)])),
+    ("/d", rr.StateConfiguration, dict(values=["a", "b"], labels=["A", "B"], colors=[(5, 5, 5, 255), (6, 6, 6, 255)])),
+    ("/e", rr.Transform3D, dict(scale=[1.0, -1.0, 1.0])),
+    ("/f", rr.Points2D.from_fields, dict(radii=np.array([2.0], np.float32))),
+]
+
+
+def test_log_style_records_what_rec_log_records_and_converts_each_style_once(tmp_path: Path) -> None:
+    def by_log(rec: rr.RecordingStream) -> None:
+        for ent, build, fields in STYLES:
+            rec.log(ent, build(**fields), static=True)
+
+    def by_style(rec: rr.RecordingStream) -> None:
+        for ent, build, fields in STYLES + STYLES:  # the second round comes from the cache
+            log_style(rec, ent, build, **fields)
+
+    columns._STYLES.clear()
+    write_stream([rr.FileSink(tmp_path / "log.rrd")], by_log, application_id="t", recording_id="a")
+    write_stream([rr.FileSink(tmp_path / "style.rrd")], by_style, application_id="t", recording_id="a")
+    assert len(columns._STYLES) == len(STYLES)
+    want = _static(tmp_path / "log.rrd")
+    assert want and sorted(set(_static(tmp_path / "style.rrd"))) == sorted(set(want))
+
+
+def test_style_keys_tell_types_and_values_apart() -> None:
+    key = columns._style_key
+    build = rr.Points2D.from_fields
+    assert key(build, {"radii": [1]}) != key(build, {"radii": [1.0]})
+    assert key(build, {"radii": [1.0]}) != key(build, {"radii": (1.0,)})
+    assert key(build, {"radii": [1.0]}) != key(rr.LineStrips2D.from_fields, {"radii": [1.0]})
+    assert key(build, {"radii": np.array([1.0])}) != key(build, {"radii": np.array([1.0], np.float32)})
+    assert key(build, {"radii": object()}) is None  # unknown values are converted every time, not cached

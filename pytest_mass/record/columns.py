@@ -7,12 +7,13 @@ samples); never one ``log()`` per step.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
 import pyarrow as pa
 import rerun as rr
+import rerun_bindings
 
 from pytest_mass.judge.rowwise import rows_all, rows_any
 
@@ -45,8 +46,52 @@ def log_series(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: list
     keep = rows_any(finite)
     if not keep.any():
         return
-    rec.log(entity, rr.SeriesLines(names=names, colors=colors), static=True)
+    log_style(rec, entity, rr.SeriesLines, names=names, colors=colors)
     send(rec, entity, t[keep], rr.Scalars.columns(scalars=np.where(finite[keep], v[keep], np.nan)))
+
+
+STYLE_CACHE_SIZE = 4096
+"""At most this many distinct styles are kept per process (then the cache starts afresh)."""
+_STYLES: dict[tuple, dict[Any, pa.Array]] = {}
+
+
+def log_style(rec: rr.RecordingStream, entity: str, build: Callable[..., Any], **fields: Any) -> None:
+    """``rec.log(entity, build(**fields), static=True)`` for a style: an archetype of a few constant
+    fields (colours, radii, labels, series names), as ``rr.Points2D.from_fields`` or ``rr.SeriesLines``.
+
+    The same message, but each distinct style is converted to Arrow once per process (keyed by
+    ``build`` and the fields' values) and sent with rerun's native call: building the archetype and
+    its Arrow arrays costs ~150 us a call, the native call ~20 us, and a run logs ~100 styles, most of
+    them the same in every run."""
+    key = _style_key(build, fields)
+    comps = None if key is None else _STYLES.get(key)
+    if comps is None:
+        comps = {b.component_descriptor(): b.as_arrow_array() for b in build(**fields).as_component_batches()}
+        comps = {d: a for d, a in comps.items() if a is not None}
+        if key is not None:
+            if len(_STYLES) >= STYLE_CACHE_SIZE:
+                _STYLES.clear()
+            _STYLES[key] = comps
+    rerun_bindings.log_arrow_msg(entity, components=comps, static_=True, recording=rec.to_native())
+
+
+def _style_key(build: Callable[..., Any], fields: dict[str, Any]) -> tuple | None:
+    """A hashable key of a style's values (types included: 1 and 1.0 are different Arrow data), or
+    None for values it does not know (that style is then converted every time)."""
+    def frozen(v: Any) -> Any:
+        if isinstance(v, (list, tuple)):
+            return (type(v).__name__, *(frozen(x) for x in v))
+        if isinstance(v, np.ndarray):
+            return ("ndarray", v.dtype.str, v.shape, v.tobytes())
+        if v is None or isinstance(v, (str, bool, int, float, np.generic)):
+            return (type(v).__name__, v)
+        raise TypeError(type(v).__name__)
+
+    try:
+        return (getattr(build, "__module__", None), getattr(build, "__qualname__", repr(build)),
+                *((k, frozen(v)) for k, v in sorted(fields.items())))
+    except TypeError:
+        return None
 
 
 def held_rows(values: np.ndarray) -> np.ndarray:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from pytest_mass.record.columns import held_rows, log_grouped_points, send
+from pytest_mass.record.columns import held_rows, log_grouped_points, log_style, send
 from pytest_mass.record.style import CLUTTER_COLOR, GNSS_COLOR, severity_color
 from pytest_mass.trace import Trace
 
@@ -16,13 +16,13 @@ def log_sensors(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, severity: 
     gnss = np.asarray(trace.gnss_position_m, np.float64)
     fix = held_rows(gnss)
     send(rec, "/sensors/gnss", t[fix], rr.Points2D.columns(positions=gnss[fix]))
-    rec.log("/sensors/gnss", rr.Points2D.from_fields(colors=[GNSS_COLOR], radii=[-1.5]), static=True)
+    log_style(rec, "/sensors/gnss", rr.Points2D.from_fields, colors=[GNSS_COLOR], radii=[-1.5])
     det_t = np.asarray(trace.det_t_s, np.float64)
     det_pos = np.asarray(trace.det_position_m, np.float64).reshape(-1, 2)
     truth = np.asarray(trace.det_truth_index, np.int64)
     real = truth >= 0
     log_grouped_points(rec, "/sensors/radar/detections", det_t[real], det_pos[real])
-    rec.log("/sensors/radar/detections",
-            rr.Points2D.from_fields(colors=[severity_color(severity)], radii=[-2.5]), static=True)
+    log_style(rec, "/sensors/radar/detections", rr.Points2D.from_fields, colors=[severity_color(severity)],
+              radii=[-2.5])
     log_grouped_points(rec, "/sensors/radar/clutter", det_t[~real], det_pos[~real])
-    rec.log("/sensors/radar/clutter", rr.Points2D.from_fields(colors=[CLUTTER_COLOR], radii=[-2.0]), static=True)
+    log_style(rec, "/sensors/radar/clutter", rr.Points2D.from_fields, colors=[CLUTTER_COLOR], radii=[-2.0])

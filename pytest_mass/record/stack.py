@@ -7,7 +7,7 @@ import numpy as np
 import rerun as rr
 
 from pytest_mass.judge.rowwise import rows_finite
-from pytest_mass.record.columns import log_grouped_points, send, strips2d
+from pytest_mass.record.columns import log_grouped_points, log_style, send, strips2d
 from pytest_mass.record.style import (
     CA_STATE_COLORS,
     DESIRED_COLOR,
@@ -55,22 +55,22 @@ def log_plan(rec: rr.RecordingStream, entity: str, plans: list[tuple[float, np.n
         *rr.Points2D.columns(positions=all_pts).partition(lengths=n_pts),
         *rr.LineStrips2D.columns(strips=strips).partition(lengths=strip_counts),
     ])
-    rec.log(entity, rr.Points2D.from_fields(colors=[color], radii=[-3.0]), static=True)
-    rec.log(entity, rr.LineStrips2D.from_fields(colors=[color], radii=[-1.5]), static=True)
+    log_style(rec, entity, rr.Points2D.from_fields, colors=[color], radii=[-3.0])
+    log_style(rec, entity, rr.LineStrips2D.from_fields, colors=[color], radii=[-1.5])
 
 
 def log_stack(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
     """Every ``/stack`` entity."""
     own = np.asarray(trace.own_position_m, np.float64)
     send(rec, "/stack/own_ship", t, rr.Points2D.columns(positions=np.asarray(trace.stack_position_m, np.float64)))
-    rec.log("/stack/own_ship", rr.Points2D.from_fields(colors=[STACK_OWN_COLOR], radii=[-2.0]), static=True)
+    log_style(rec, "/stack/own_ship", rr.Points2D.from_fields, colors=[STACK_OWN_COLOR], radii=[-2.0])
     # desired heading and speed: an arrow from the true own position, DESIRED_ARROW_S of travel long
     psi = np.asarray(trace.desired_heading_rad, np.float64)
     v = np.nan_to_num(np.asarray(trace.desired_speed_mps, np.float64)) * DESIRED_ARROW_S
     vec = np.stack([v * np.sin(psi), v * np.cos(psi)], axis=-1)
     ok = rows_finite(vec)
     send(rec, "/stack/desired", t[ok], rr.Arrows2D.columns(origins=own[ok], vectors=vec[ok]))
-    rec.log("/stack/desired", rr.Arrows2D.from_fields(colors=[DESIRED_COLOR], radii=[-1.0]), static=True)
+    log_style(rec, "/stack/desired", rr.Arrows2D.from_fields, colors=[DESIRED_COLOR], radii=[-1.0])
     log_tracks(rec, trace)
     log_plan(rec, "/stack/plan/global", trace.global_paths, GLOBAL_PLAN_COLOR)
     log_plan(rec, "/stack/plan/reroute", trace.reroutes, REROUTE_COLOR)
@@ -98,12 +98,11 @@ def log_tracks(rec: rr.RecordingStream, trace: Trace) -> None:
             *rr.Points2D.columns(positions=trk_pos[sel], colors=colors),
             *rr.LineStrips2D.columns(strips=strips2d(ell), colors=colors),
         ])
-        rec.log(ent, rr.Points2D.from_fields(radii=[-3.0], labels=[f"track {int(tid)}"], show_labels=False),
-                static=True)
-        rec.log(ent, rr.LineStrips2D.from_fields(radii=[-1.0]), static=True)
+        log_style(rec, ent, rr.Points2D.from_fields, radii=[-3.0], labels=[f"track {int(tid)}"], show_labels=False)
+        log_style(rec, ent, rr.LineStrips2D.from_fields, radii=[-1.0])
     tentative = ~np.isin(trk_id, ever_confirmed)
     log_grouped_points(rec, TENTATIVE_TRACKS, trk_t[tentative], trk_pos[tentative])
-    rec.log(TENTATIVE_TRACKS, rr.Points2D.from_fields(colors=[TENTATIVE_COLOR], radii=[-2.0]), static=True)
+    log_style(rec, TENTATIVE_TRACKS, rr.Points2D.from_fields, colors=[TENTATIVE_COLOR], radii=[-2.0])
 
 
 def log_ca_trigger(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
@@ -112,7 +111,6 @@ def log_ca_trigger(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None
     if len(ca):
         change = np.flatnonzero(np.r_[True, ca[1:] != ca[:-1]])
         states = np.where(ca[change], "active", "inactive")
-        rec.log("/stack/ca/trigger", rr.StateConfiguration(
-            values=list(CA_STATE_COLORS), labels=["CA inactive", "CA active"],
-            colors=list(CA_STATE_COLORS.values())), static=True)
+        log_style(rec, "/stack/ca/trigger", rr.StateConfiguration, values=list(CA_STATE_COLORS),
+                  labels=["CA inactive", "CA active"], colors=list(CA_STATE_COLORS.values()))
         send(rec, "/stack/ca/trigger", t[change], rr.StateChange.columns(state=states.tolist()))

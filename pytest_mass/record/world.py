@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from pytest_mass.record.columns import entity_part, send, strips2d
+from pytest_mass.record.columns import entity_part, log_style, send, strips2d
 from pytest_mass.record.style import OWN_COLOR, TARGET_COLORS, dim
 from pytest_mass.trace import Trace
 
@@ -60,18 +60,18 @@ def log_ship(rec: rr.RecordingStream, ent: str, t: np.ndarray, pos: np.ndarray, 
     """Position (every step); hull outline, heading marker and label anchor (every HULL_PERIOD_S);
     the whole trajectory (static)."""
     send(rec, ent, t, rr.Points2D.columns(positions=pos))
-    rec.log(ent, rr.Points2D.from_fields(colors=[color], radii=[-3.0], labels=[label], show_labels=False),
-            static=True)
+    log_style(rec, ent, rr.Points2D.from_fields, colors=[color], radii=[-3.0], labels=[label],
+              show_labels=False)
     h = hull_rows(t)
     send(rec, f"{ent}/hull", t[h], rr.LineStrips2D.columns(strips=strips2d(hull_outline(pos[h], heading[h], length_m, beam_m))))
-    rec.log(f"{ent}/hull", rr.LineStrips2D.from_fields(colors=[color], radii=[-1.5]), static=True)
+    log_style(rec, f"{ent}/hull", rr.LineStrips2D.from_fields, colors=[color], radii=[-1.5])
     size = max(float(marker_m), float(length_m))
     send(rec, f"{ent}/marker", t[h], rr.LineStrips2D.columns(strips=strips2d(heading_marker(pos[h], heading[h], size))))
-    rec.log(f"{ent}/marker", rr.LineStrips2D.from_fields(colors=[color], radii=[-1.0]), static=True)
+    log_style(rec, f"{ent}/marker", rr.LineStrips2D.from_fields, colors=[color], radii=[-1.0])
     anchor = pos[h] + np.array([1.1 * size, 0.0])
     send(rec, f"{ent}/label", t[h], rr.Points2D.columns(positions=anchor))
-    rec.log(f"{ent}/label", rr.Points2D.from_fields(colors=[color], radii=[0.0], labels=[label], show_labels=True),
-            static=True)
+    log_style(rec, f"{ent}/label", rr.Points2D.from_fields, colors=[color], radii=[0.0], labels=[label],
+              show_labels=True)
     if len(pos) >= 2:
         rec.log(f"{ent}/trajectory", rr.LineStrips2D([pos], colors=[dim(color)], radii=[-1.0]), static=True)
 

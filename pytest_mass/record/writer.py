@@ -34,6 +34,7 @@ import rerun as rr
 from pytest_mass.record.ais import log_ais
 from pytest_mass.record.blueprint import default_blueprint, map_bounds_m
 from pytest_mass.record.colreg import log_colreg
+from pytest_mass.record.columns import log_style
 from pytest_mass.record.files import atomic_file, recording_id
 from pytest_mass.record.geo import log_geo
 from pytest_mass.record.legend import LEGEND_FRACTION, Entry, log_legend, track_entries
@@ -148,7 +149,7 @@ def _log_run(rec: rr.RecordingStream, *, item_id: str, trace: Trace, pi_rows: li
     log_properties(rec, item_id=item_id, trace=trace, pis=pis, pi_rows=pi_rows, properties=properties,
                    severity=severity, origin_lat_lon=origin_lat_lon)
     for root in SPATIAL_ROOTS:
-        rec.log(root, rr.Transform3D(scale=[1.0, -1.0, 1.0]), static=True)
+        log_style(rec, root, rr.Transform3D, scale=[1.0, -1.0, 1.0])
     t = np.asarray(trace.t_s, dtype=np.float64)
     log_world(rec, trace, t, layout.marker_m)
     log_sensors(rec, trace, t, severity)
