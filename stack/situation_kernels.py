@@ -2,10 +2,10 @@
 
 Issue 19, session 6: ``AisFusion.fuse`` ran the AIS targets' dead reckoning, the AIS-radar association's gate,
 solves and Mahalanobis costs, the Kalman update of the fused tracks and the suppression test as many small NumPy
-calls. Inside numba, ``a @ b`` and ``np.linalg.solve`` call the same BLAS/LAPACK routines as NumPy (gemm, gemv,
-gesv), and ``np.linalg.solve(S, I)`` gives the bits of NumPy's ``np.linalg.inv(S)`` (measured, /work/notes
-blas_identity*.py), so the kernels write the matrix work with ``@`` and ``solve`` in the order of the NumPy code
-they replace (no fastmath, no hand loops for the products). Two details keep the last bit:
+calls. The kernels do the matrix work in the order of the NumPy code they replace with ``small_linalg``'s products,
+inverse and solve (session 7: BLAS's and LAPACK's rounding written out, without their ~0.5-1 us per call; where
+that module's model does not apply it calls the BLAS/LAPACK routine NumPy uses). No fastmath. Two details keep the
+last bit:
 
 * the powers of ``kalman.cv_matrices`` are Python's ``d**4`` etc., i.e. the C library's ``pow``: the kernels call
   ``pow`` with the exponents passed at run time (:data:`CV_EXPONENTS`), because LLVM folds a constant
@@ -26,8 +26,10 @@ from numba import njit
 from pytest_mass import interfaces
 
 from .scan_kernels import ais_pairs, cpa_geometry, cpa_sigma, drop_stale_cache, py_hypot, wrap
+from .small_linalg import dot, inv, matmul, matmul_bt, matvec, solve, vecmat
 
-drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")))
+drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")),
+                 str(Path(__file__).with_name("small_linalg.py")))
 
 CV_EXPONENTS = np.array([4.0, 3.0, 2.0])
 """The exponents of ``kalman.cv_matrices``' ``dt**4 / 4``, ``dt**3 / 2`` and ``dt**2``, passed at run time."""
@@ -63,7 +65,7 @@ def ais_states(rows, t_s, P0, q, expo):  # pragma: no cover - jit
         x[k, 3] = rows[k, 4]
         if d > 0.0:
             F[0, 2] = F[1, 3] = d
-            FP = F * dg if diag and math.isfinite(d) else F @ P0  # F @ P0 (column j of F scaled by P0_jj)
+            FP = F * dg if diag and math.isfinite(d) else matmul(F, P0)  # F @ P0 (column j of F scaled by P0_jj)
             a, b, c = d ** expo[0] / 4.0, d ** expo[1] / 2.0, d ** expo[2]
             for i in range(4):
                 for j in range(4):
@@ -71,7 +73,7 @@ def ais_states(rows, t_s, P0, q, expo):  # pragma: no cover - jit
             Q[0, 0] = Q[1, 1] = q * a
             Q[0, 2] = Q[1, 3] = Q[2, 0] = Q[3, 1] = q * b
             Q[2, 2] = Q[3, 3] = q * c
-            P[k] = FP @ F.T + Q
+            P[k] = matmul_bt(FP, F) + Q  # FP @ F.T + Q
         else:
             P[k] = P0
     return x, P
@@ -92,7 +94,7 @@ def ais_costs(xa, Pa, xr, Pr, bound, gate):  # pragma: no cover - jit
         return ia[:0], ir[:0], d2, 2
     for m in range(n):
         y = ys[m]
-        s = np.linalg.solve(Ss[m], y)
+        s = solve(Ss[m], y)  # np.linalg.solve(S, y)
         d2[ia[m], ir[m]] = (y[0] * s[0] + y[2] * s[2]) + (y[1] * s[1] + y[3] * s[3])
     row = np.zeros(A, np.bool_)
     col = np.zeros(Rn, np.bool_)
@@ -134,12 +136,9 @@ def kf_update(x, P, z, R, H):  # pragma: no cover - jit
     """``kalman.update_many`` (= ``KalmanCV.update`` per track) of N tracks with one ``H`` (m, 4): y = z - H x,
     S = H P H' + R, K = P H' S^-1 (``solve(S, I)``: NumPy's ``inv``), x + K y and the Joseph-form P. With
     ``H = I`` the products with ``H`` are their other operand exactly where :func:`_exact_operand` holds (then not
-    computed); every other product is the BLAS call of the NumPy form."""
+    computed); every other product and the inverse are ``small_linalg``'s, the bits of the NumPy form's BLAS."""
     N = x.shape[0]
-    m = H.shape[0]
-    eye_m = np.eye(m)
     eye4 = np.eye(4)
-    HT = H.T
     eye_h = _is_eye(H)
     xo = np.empty((N, 4))
     Po = np.empty((N, 4, 4))
@@ -152,13 +151,13 @@ def kf_update(x, P, z, R, H):  # pragma: no cover - jit
             PHT = Pk.copy()  # P H'
             S = Pk + Rk  # H P H' + R
         else:
-            y = z[k] - H @ xk
-            PHT = Pk @ HT
-            S = H @ PHT + Rk
-        K = PHT @ np.linalg.solve(S, eye_m)
-        xo[k] = xk + K @ y
-        I_KH = eye4 - (K.copy() if eye_h and _exact_operand(K) else K @ H)
-        Po[k] = (I_KH @ Pk) @ I_KH.T + (K @ Rk) @ K.T
+            y = z[k] - matvec(H, xk)  # z - H @ x
+            PHT = matmul_bt(Pk, H)  # P @ H.T
+            S = matmul(H, PHT) + Rk
+        K = matmul(PHT, inv(S))  # PHT @ solve(S, I)
+        xo[k] = xk + matvec(K, y)
+        I_KH = eye4 - (K.copy() if eye_h and _exact_operand(K) else matmul(K, H))
+        Po[k] = matmul_bt(matmul(I_KH, Pk), I_KH) + matmul_bt(matmul(K, Rk), K)  # the Joseph form
     return xo, Po
 
 
@@ -321,8 +320,8 @@ def cpa_picture(X, P, ope, opn, rve, rvn, ve, vn, course, horizon, head_on, over
     N = X.shape[0]
     var_m = np.empty(N)
     for k in range(N):
-        gk = np.ascontiguousarray(g[k])
-        var_m[k] = (gk @ np.ascontiguousarray(P[k])) @ gk
+        gk = g[k]
+        var_m[k] = dot(vecmat(gk, P[k]), gk)  # (g @ P) @ g
     return out, geo, cpa_sigma(var_m, np.ascontiguousarray(out[:, 8]), P)
 
 

@@ -8,12 +8,12 @@ pairs, :func:`apply_pairs`: the pairs' scores and Kalman updates, the clutter ma
 merge) and :func:`initiate` (the two-point initiation's gate and, likewise, :func:`start_tracks`); where gated
 pairs compete, ``linear_sum_assignment`` runs in Python between the two halves.
 
-The Kalman equations are filterpy's (``kalman.KalmanCV``) written with ``@`` and ``np.linalg.solve(S, I)``:
-numba sends float64 ``@`` to the same BLAS (gemv, gemm) and ``solve`` to the same LAPACK ``gesv`` that NumPy's
-``dot``/``matmul`` and ``linalg.inv`` use, so the results are NumPy's bit for bit (measured by the lead, session
-6; re-checked against ``KalmanCV``, ``predict_many`` and ``update_many`` in ``tests/test_track_kernels.py``);
-hand-written loops would round differently. The products with the measurement matrix (rows of the identity) are
-exact selections where that is provable (:func:`_passes`), which saves four BLAS calls per update. The scalar
+The Kalman equations are filterpy's (``kalman.KalmanCV``) in the order of its ``@`` and ``np.linalg.solve(S, I)``,
+computed by ``small_linalg`` (session 7), whose products, inverse and solve round as the BLAS (gemv, gemm) and
+LAPACK ``gesv`` that NumPy's ``dot``/``matmul`` and ``linalg.inv`` use, without their fixed cost per call, so the
+results are NumPy's bit for bit (re-checked against ``KalmanCV``, ``predict_many`` and ``update_many`` in
+``tests/test_track_kernels.py``). The products with the measurement matrix (rows of the identity) are exact
+selections where that is provable (:func:`_passes`). The scalar
 arithmetic is the Python's in the same order (no fastmath): ``math.log`` is the C library's in both; Python's
 ``min``/``max`` keep their first argument on ties and NaN; Python's ``x ** 2`` (the C library's ``pow``, which
 differs from ``x * x`` in rare cases) stays in Python and comes in as an argument; CPython's ``math.hypot`` is
@@ -33,8 +33,10 @@ from numba import njit
 from pytest_mass import interfaces
 
 from .scan_kernels import drop_stale_cache, gate_pairs, is_matching, py_hypot
+from .small_linalg import inv, matmul, matmul_bt, matvec
 
-drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")))
+drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")),
+                 str(Path(__file__).with_name("small_linalg.py")))
 
 # columns of the float block (N, 4) and of the integer block (N, 6) of the track stack
 F_LLR, F_PEAK, F_T, F_TLOST = 0, 1, 2, 3
@@ -51,20 +53,27 @@ def predict_all(X, P, F, Q):  # pragma: no cover - jit
     Xo = np.empty((n, 4))
     Po = np.empty((n, 4, 4))
     for k in range(n):
-        Xo[k] = F @ X[k]
-        Po[k] = (F @ P[k]) @ F.T + Q
+        Xo[k] = matvec(F, X[k])  # F @ x
+        Po[k] = matmul_bt(matmul(F, P[k]), F) + Q  # (F @ P) @ F.T + Q
     return Xo, Po
 
 
 @njit(cache=True)
+def _joseph(I_KH, P, K, R):  # pragma: no cover - jit
+    """The Joseph-form covariance ``(I_KH @ P) @ I_KH.T + (K @ R) @ K.T``."""
+    return matmul_bt(matmul(I_KH, P), I_KH) + matmul_bt(matmul(K, R), K)
+
+
+@njit(cache=True)
 def kf_update(x, P, z, R, H):  # pragma: no cover - jit
-    """``KalmanCV.update``: y = z - H x, S = H P H' + R, K = P H' S^-1, x + K y, Joseph-form P."""
-    y = z - H @ x
-    PHT = P @ H.T
-    S = H @ PHT + R
-    K = PHT @ np.linalg.solve(S, np.eye(S.shape[0]))
-    I_KH = _I4 - K @ H
-    return x + K @ y, (I_KH @ P) @ I_KH.T + (K @ R) @ K.T
+    """``KalmanCV.update``: y = z - H x, S = H P H' + R, K = P H' S^-1, x + K y, Joseph-form P (``small_linalg``'s
+    products and inverse: NumPy's bits)."""
+    y = z - matvec(H, x)  # z - H @ x
+    PHT = matmul_bt(P, H)  # P @ H.T
+    S = matmul(H, PHT) + R
+    K = matmul(PHT, inv(S))  # PHT @ solve(S, I)
+    I_KH = _I4 - matmul(K, H)
+    return x + matvec(K, y), _joseph(I_KH, P, K, R)
 
 
 @njit(cache=True)
@@ -87,19 +96,19 @@ def _kf_update_selected(x, P, z, R, m):  # pragma: no cover - jit
     """:func:`kf_update` with H = the first ``m`` rows of I (m = 2: [I 0], m = 4: I), its selector products
     H x, P H', H (P H') and K H taken as the entries they select where :func:`_passes` says BLAS gives exactly
     those (I - K H: the columns beyond m are I's whatever the sign of BLAS' zeros, 0 - (+-0) = +0); the other
-    products are the same BLAS and LAPACK calls."""
+    products and the inverse are ``small_linalg``'s."""
     if not (_passes(x, m) and _passes(P, m)):
         return kf_update(x, P, z, R, _HP if m == 2 else _I4)
     y = z - x[:m]  # z - H x
     PHT = np.ascontiguousarray(P[:, :m])  # P H'
     S = np.ascontiguousarray(PHT[:m, :]) + R  # H P H' + R
-    K = PHT @ np.linalg.solve(S, np.eye(m))
+    K = matmul(PHT, inv(S))  # PHT @ solve(S, I)
     if _passes(K, m):
         I_KH = _I4.copy()
         I_KH[:, :m] -= K  # I - K H
     else:
-        I_KH = _I4 - K @ (_HP if m == 2 else _I4)
-    return x + K @ y, (I_KH @ P) @ I_KH.T + (K @ R) @ K.T
+        I_KH = _I4 - matmul(K, _HP if m == 2 else _I4)
+    return x + matvec(K, y), _joseph(I_KH, P, K, R)
 
 
 @njit(cache=True)
