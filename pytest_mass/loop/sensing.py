@@ -30,7 +30,8 @@ from pytest_mass.scenario.fields import FieldValidator
 from pytest_mass.scenario.schema import S175_LENGTH_M, Scenario
 from pytest_mass.scenario.yaml_lines import LineMap
 from pytest_mass.sensors import ais as ais_mod
-from pytest_mass.sensors.ais import AisParams, AisSimulator, AisTransponder
+from pytest_mass.sensors.ais import AisParams, AisTransponder
+from pytest_mass.sensors.ais_plan import AisPlan
 from pytest_mass.sensors.faults import FaultSchedule
 from pytest_mass.sensors.lookout import Lookout, LookoutParams
 from pytest_mass.sensors.own_ship import OwnSensorConfig, OwnShipSensors
@@ -126,18 +127,19 @@ class SensorSuite:
         self._vel = np.stack([self._spd * np.sin(self._hdg), self._spd * np.cos(self._hdg)], axis=-1)
         dt = scenario.dt_s
         self._yaw = np.gradient(np.unwrap(self._hdg, axis=1), dt, axis=1) if tr.n_steps > 1 else np.zeros((k, 1))
-        self.ais: AisSimulator | None = None
+        self.ais: AisPlan | None = None
         self.lookout: Lookout | None = None
         if cfg.ais_enabled and k:
             # targets at constant speed that never turn keep their reporting interval: no schedule checks
             steady = bool(np.all(np.ptp(self._spd, axis=1) == 0.0) and not np.any(self._yaw))
             params = replace(cfg.ais, schedule_check_s=math.inf) if steady else cfg.ais
-            self.ais = AisSimulator([AisTransponder(t.mmsi, t.ais) for t in scenario.targets], self.frame,
-                                    np.random.default_rng(ais_ss), params)
+            # the whole run's reception planned now: only the VHF range is left for the steps (sensors/ais_plan.py)
+            self.ais = AisPlan([AisTransponder(t.mmsi, t.ais) for t in scenario.targets], self.frame,
+                               np.random.default_rng(ais_ss), params, dt, self._pos, self._hdg, self._spd, self._yaw)
         if cfg.lookout_enabled and k:
             self.lookout = Lookout.from_weather(weather, target_heights_m(scenario), np.random.default_rng(look_ss),
                                                 cfg.lookout)
-        self._ais_due = self.ais.next_due_s() if self.ais is not None else math.inf
+        self._ais_due = self.ais.next_due_s if self.ais is not None else math.inf
         self._read = self.own.read_floats  # the per-step reading, bound once
         self._faults_any = self.faults.any
         self._scan_due_s = self.radar.next_scan_s - 1e-9  # Radar.scan_due(t) is t >= this
@@ -169,7 +171,7 @@ class SensorSuite:
                 self.scans.append(scan)
         ais: tuple[AisReport, ...] = ()
         if t >= self._ais_due:
-            ais = self._ais(i, t, pos, east_m, north_m)
+            ais = self._ais(i, t, east_m, north_m)
         sightings: tuple[Sighting, ...] = ()
         if t >= self._look_due:
             sightings = self._look(i, t, np.array((east_m, north_m)) if pos is None else pos)
@@ -182,18 +184,13 @@ class SensorSuite:
         due: :meth:`observe`'s tests are ``t >= quiet_until_s()``); faults are the caller's test."""
         return min(self._scan_due_s, self._ais_due, self._look_due)
 
-    def _ais(self, i: int, t: float, pos: np.ndarray | None, east_m: float, north_m: float
-             ) -> tuple[AisReport, ...]:
-        """The AIS reports of this step: a schedule check with the targets' states when one is due, else the
-        pending reports only (``pos``: the own position as an array, or None to make one if needed)."""
+    def _ais(self, i: int, t: float, east_m: float, north_m: float) -> tuple[AisReport, ...]:
+        """The AIS reports of this step (the plan's transmissions of this step within VHF range of the own ship at
+        ``east_m``, ``north_m``, and the pending reports received by ``t``)."""
         sim = self.ais
         assert sim is not None
-        if t >= sim.schedule_due_s:
-            got = sim.step(t, self._pos[:, i], self._hdg[:, i], self._spd[:, i], self._yaw[:, i],
-                           np.array((east_m, north_m)) if pos is None else pos)
-        else:
-            got = sim.deliver(t)
-        self._ais_due = sim.next_due_s()
+        got = sim.step(i, t, east_m, north_m)
+        self._ais_due = sim.next_due_s
         if self._faults_any:
             got = self.faults.ais(got, self.frame.to_lonlat)
         self.ais_rows.extend(got)

@@ -118,6 +118,28 @@ def decay_args(due, bias_t_s, t, tau_s, transmitted):
 
 
 @njit(cache=True)
+def _fix(bias, bias_t_s, i, a, z, n, j, t, hdg, cog, spd, pe, pn, offsets, s_b, s_p, s_v):
+    """Target ``i``'s fix as the ``j``-th of ``n`` due targets (the draws ``z`` of their call): its GNSS bias
+    ``b = a b + sqrt(1 - a^2) w`` (in place, with its time ``t``), the antenna position with the bias and noise,
+    and the GNSS velocity with noise (east, north, v_east, v_north): the former per-target float loop."""
+    s = math.sqrt(1.0 - a * a)
+    be = a * bias[i, 0] + s * (0.0 + s_b * z[2 * j])
+    bn = a * bias[i, 1] + s * (0.0 + s_b * z[2 * j + 1])
+    bias[i, 0] = be
+    bias[i, 1] = bn
+    bias_t_s[i] = t
+    sh = math.sin(hdg)
+    ch = math.cos(hdg)
+    off_f = offsets[i, 0]
+    off_s = offsets[i, 1]
+    east = pe + off_f * sh + off_s * ch + be + (0.0 + s_p * z[2 * n + 2 * j])
+    north = pn + off_f * ch + off_s * -sh + bn + (0.0 + s_p * z[2 * n + 2 * j + 1])
+    ve = spd * math.sin(cog) + (0.0 + s_v * z[4 * n + 2 * j])
+    vn = spd * math.cos(cog) + (0.0 + s_v * z[4 * n + 2 * j + 1])
+    return east, north, ve, vn
+
+
+@njit(cache=True)
 def fixes(due, decay, z, u, bias, bias_t_s, t, headings, courses, speeds, positions, offsets, own, range_m, s_b,
           s_p, s_v, s_h, slot_loss, lat_lo, lat_range):
     """The due targets' fixes, as the former per-target loop of ``AisSimulator._transmit`` computed them in
@@ -132,26 +154,10 @@ def fixes(due, decay, z, u, bias, bias_t_s, t, headings, courses, speeds, positi
     h = 0
     for j in range(n):
         i = due[j]
-        a = decay[j]
-        s = math.sqrt(1.0 - a * a)
-        be = a * bias[i, 0] + s * (0.0 + s_b * z[2 * j])
-        bn = a * bias[i, 1] + s * (0.0 + s_b * z[2 * j + 1])
-        bias[i, 0] = be
-        bias[i, 1] = bn
-        bias_t_s[i] = t
-        hdg = headings[i]
-        sh = math.sin(hdg)
-        ch = math.cos(hdg)
-        off_f = offsets[i, 0]
-        off_s = offsets[i, 1]
         pe = positions[i, 0]
         pn = positions[i, 1]
-        east = pe + off_f * sh + off_s * ch + be + (0.0 + s_p * z[2 * n + 2 * j])
-        north = pn + off_f * ch + off_s * -sh + bn + (0.0 + s_p * z[2 * n + 2 * j + 1])
-        cog = courses[i]
-        spd = speeds[i]
-        ve = spd * math.sin(cog) + (0.0 + s_v * z[4 * n + 2 * j])
-        vn = spd * math.cos(cog) + (0.0 + s_v * z[4 * n + 2 * j + 1])
+        east, north, ve, vn = _fix(bias, bias_t_s, i, decay[j], z, n, j, t, headings[i], courses[i], speeds[i], pe, pn,
+                                   offsets, s_b, s_p, s_v)
         if u[j] < slot_loss or math.hypot(pe - own[0], pn - own[1]) > range_m[i]:
             continue
         ids[h] = i
@@ -160,7 +166,7 @@ def fixes(due, decay, z, u, bias, bias_t_s, t, headings, courses, speeds, positi
         out[2, h] = ve
         out[3, h] = vn
         out[4, h] = math.hypot(ve, vn) / _KN_MPS
-        out[5, h] = hdg + math.radians(0.0 + s_h * z[6 * n + j])
+        out[5, h] = headings[i] + math.radians(0.0 + s_h * z[6 * n + j])
         out[6, h] = lat_lo + lat_range * u[n + j]
         h += 1
     return out[:, :h].copy(), ids[:h].copy()
@@ -215,3 +221,128 @@ def receive(t, ids, fx, cogs, yaw_rates, class_a, sends_heading, lonlat, lon0_ra
         else:
             out[8, m] = np.nan
     return out
+
+
+# --------------------------------------------------------------------------------------------
+# a whole run's reception, planned at its start (pytest_mass.sensors.ais_plan)
+
+@njit(cache=True)
+def _grown(a, n):
+    """``a`` if it holds ``n`` elements, else a copy twice as long (at least ``n``) with ``a`` at its start."""
+    if n <= a.size:
+        return a
+    b = np.empty(max(2 * a.size, n), a.dtype)
+    b[:a.size] = a
+    return b
+
+
+@njit(cache=True)
+def plan_schedule(rng, dt, n_steps, speeds, yaw_rates, class_a, enabled, anchored, thr, last_s, next_s, interval_s,
+                  check_s, bias_t_s, tau_s, transmitted):
+    """Every schedule check of a run whose target states are known for all its ``n_steps`` steps (``speeds``,
+    ``yaw_rates`` (K, N)), as ``AisSimulator.step`` makes them at the steps' times ``i * dt``: a check when
+    ``t >= `` the earliest time of the next one (:func:`schedule`, from -inf; the random phase is drawn before),
+    and for each call with due targets the draws of ``AisSimulator._transmit``, ``rng.standard_normal(7 n)``
+    then ``rng.random(2 n)`` (numba's Generator methods: the same bits from the same stream as NumPy's, tested).
+    Returns the calls' steps (C,), their first transmission (C + 1,), the transmissions' targets (M,) and
+    exponents of the GNSS-bias decay (M,), and the draws (7 M,) and (2 M,), call after call."""
+    call_step = np.empty(64, np.int64)
+    call_lo = np.zeros(65, np.int64)
+    target = np.empty(64, np.int64)
+    arg = np.empty(64)
+    z = np.empty(7 * 64)
+    u = np.empty(2 * 64)
+    c = 0
+    m = 0
+    earliest = -np.inf
+    for i in range(n_steps):
+        t = i * dt
+        if not t >= earliest:
+            continue
+        due, earliest, decay = schedule(t, speeds[:, i], yaw_rates[:, i], class_a, enabled, anchored, thr, last_s,
+                                        next_s, interval_s, check_s, bias_t_s, tau_s, transmitted)
+        n = due.size
+        if n == 0:
+            continue
+        call_step = _grown(call_step, c + 1)
+        call_lo = _grown(call_lo, c + 2)
+        target = _grown(target, m + n)
+        arg = _grown(arg, m + n)
+        z = _grown(z, 7 * (m + n))
+        u = _grown(u, 2 * (m + n))
+        zz = rng.standard_normal(7 * n)
+        uu = rng.random(2 * n)
+        for j in range(7 * n):
+            z[7 * m + j] = zz[j]
+        for j in range(2 * n):
+            u[2 * m + j] = uu[j]
+        for j in range(n):
+            target[m + j] = due[j]
+            arg[m + j] = decay[j]
+            bias_t_s[due[j]] = t  # the fix's time (_fix)
+        call_step[c] = i
+        m += n
+        c += 1
+        call_lo[c] = m
+    return call_step[:c].copy(), call_lo[:c + 1].copy(), target[:m].copy(), arg[:m].copy(), z[:7 * m].copy(), \
+        u[:2 * m].copy()
+
+
+@njit(cache=True)
+def plan_fixes(dt, call_step, call_lo, target, decay, z, u, bias, bias_t_s, headings, speeds, positions, offsets,
+               s_b, s_p, s_v, s_h, slot_loss, lat_lo, lat_range):
+    """The fixes of all transmissions of :func:`plan_schedule` (``decay``: NumPy's exp of its exponents), target
+    after target as :func:`fixes` computes them (:func:`_fix`, the course over ground being the heading), but for
+    every transmission: rows (10, M) east, north, v_east, v_north, SOG (kn), heading, latency (the rows of
+    :func:`fixes`), 1.0 where the slot is not lost (else 0.0), and the target's true east and north (for the VHF
+    range, which needs the own ship's position of the step)."""
+    m_all = target.size
+    out = np.empty((10, m_all))
+    for c in range(call_step.size):
+        i_step = call_step[c]
+        t = i_step * dt
+        lo = call_lo[c]
+        n = call_lo[c + 1] - lo
+        zc = z[7 * lo:7 * (lo + n)]
+        uc = u[2 * lo:2 * (lo + n)]
+        for j in range(n):
+            m = lo + j
+            i = target[m]
+            hdg = headings[i, i_step]
+            pe = positions[i, i_step, 0]
+            pn = positions[i, i_step, 1]
+            east, north, ve, vn = _fix(bias, bias_t_s, i, decay[m], zc, n, j, t, hdg, hdg, speeds[i, i_step], pe, pn,
+                                       offsets, s_b, s_p, s_v)
+            out[0, m] = east
+            out[1, m] = north
+            out[2, m] = ve
+            out[3, m] = vn
+            out[4, m] = math.hypot(ve, vn) / _KN_MPS
+            out[5, m] = hdg + math.radians(0.0 + s_h * zc[6 * n + j])
+            out[6, m] = lat_lo + lat_range * uc[n + j]
+            out[7, m] = 0.0 if uc[j] < slot_loss else 1.0
+            out[8, m] = pe
+            out[9, m] = pn
+    return out
+
+
+@njit(cache=True)
+def plan_values(dt, call_step, call_lo, target, fx, cogs, yaw_rates, class_a, sends_heading, lon0_rad, y0_m, two):
+    """The values as AIS sends them of all transmissions (:func:`receive` per call, at the call's time with the
+    targets' rates of turn of its step; ``fx`` :func:`plan_fixes`' rows, ``cogs`` NumPy's arctan2 of their
+    velocities): rows (9, M) as :func:`receive`'s."""
+    out = np.empty((9, target.size))
+    for c in range(call_step.size):
+        i_step = call_step[c]
+        lo = call_lo[c]
+        hi = call_lo[c + 1]
+        v = receive(i_step * dt, target[lo:hi], fx[:, lo:hi], cogs[lo:hi], yaw_rates[:, i_step], class_a,
+                    sends_heading, True, lon0_rad, y0_m, two)
+        out[:, lo:hi] = v
+    return out
+
+
+@njit(cache=True)
+def hypot(x, y):
+    """libm's hypot, as :func:`fixes` takes the VHF range (CPython's ``math.hypot`` can differ in the last bit)."""
+    return math.hypot(x, y)
