@@ -9,11 +9,13 @@ the candidates x obstacles, with NumPy's ``sin``/``cos`` of the courses and the 
 (NumPy) in between. Every operation is the one of the form it replaces, in its order (no fastmath):
 CPython's ``math.hypot`` where the Python used it (:func:`pytest_mass_baseline.scan_kernels.py_hypot`), the C
 library's ``hypot`` where NumPy's ``np.hypot`` was used, BLAS ``np.dot`` where NumPy's ``@`` was, NumPy's
-pairwise summation of the risk row (:func:`pairwise_sum`). Two savings do not change a bit: the first
+pairwise summation of the risk row (:func:`pairwise_sum`). Savings that do not change a bit: the first
 segment's CPA parameter of each obstacle is computed once (it does not depend on the candidate), and a
 (candidate, obstacle) pair whose three squared distances all exceed ``(max(k R, side range, R) + 1 m)^2`` is
 not finished: its risk term, VO violations and wrong-side flag are then provably exactly zero (the hypot of a
-squared distance beyond that bound exceeds the bound, rounding is ~1e-11 m), so only the zeros are written.
+squared distance beyond that bound exceeds the bound, rounding is ~1e-11 m), so only the zeros are written; that
+test runs per obstacle over all candidates in one vectorised pass, and of the pairs left only the hypots and
+divisions whose results matter are computed (:func:`_vo_terms`, issue 19, session 7).
 The former form is the oracle in ``tests/test_cdca_kernels.py`` (captured decisions of real runs, bit for bit).
 """
 
@@ -136,83 +138,146 @@ def prepare(rows, own_e, own_n, max_range, offs, speed_factors, overtake_factor,
     return keep[:k], dchi, speed, course
 
 
+# the squared magnitudes inside which the shortcuts' comparisons below hold with room to spare (rounding of a
+# square or a sum ~1e-16 relative, of the C library's hypot below 1 ulp), and their relative margins
+_LO, _HI = 1e-200, 1e200
+_TIGHT, _WIDE = 1.0 - 1e-9, 1.0 + 1e-9
+
+
+@njit(cache=True)
+def _far_pass(pe, pn, w0e, w0n, a0, x0e, x0n, vte, vtn, vce, vcn, tau, tmax1, tau_l, t_look, tm2, f2, delayed,
+              far):  # pragma: no cover - jit
+    """One obstacle against every candidate: whether the pair is far (its three points' squared distances all
+    beyond ``f2``), the points computed as :func:`_vo_terms` computes them, without branches (LLVM vectorises it)."""
+    for c in range(vce.shape[0]):
+        we, wn = vte - vce[c], vtn - vcn[c]
+        if delayed:
+            t1 = min(a0, tmax1[c])
+            x1 = x0e if t1 == a0 else pe + w0e * t1
+            y1 = x0n if t1 == a0 else pn + w0n * t1
+            p2e, p2n = pe + w0e * tau[c], pn + w0n * tau[c]
+            re = (pe + w0e * tau_l[c]) + we * (t_look[c] - tau_l[c])
+            rn = (pn + w0n * tau_l[c]) + wn * (t_look[c] - tau_l[c])
+        else:
+            x1 = y1 = 0.0
+            p2e, p2n = pe, pn
+            re, rn = pe + we * t_look[c], pn + wn * t_look[c]
+        w2 = max(we * we + wn * wn, 1e-12)
+        t2 = min(max(-(p2e * we + p2n * wn) / w2, 0.0), tm2[c])
+        x2, y2 = p2e + we * t2, p2n + wn * t2
+        far[c] = (x2 * x2 + y2 * y2 > f2) & (re * re + rn * rn > f2) & ((not delayed) | (x1 * x1 + y1 * y1 > f2))
+
+
 @njit(cache=True)
 def _vo_terms(p, vt, radius, give_way, v_cand, h, delay, q, par, violation, free, risk_sum,
               wrong_side):  # pragma: no cover - jit
-    """``_vo_kernel`` and ``obstacle_terms`` in one pass, the risk row summed as NumPy does; far pairs skipped."""
+    """``_vo_kernel`` and ``obstacle_terms`` in one pass, the risk row summed as NumPy does; far pairs skipped.
+
+    Obstacle by obstacle (each candidate's maxima still taken in obstacle order), the far pairs first in one
+    vectorised pass (:func:`_far_pass`). The rest skip work whose result is known: of the two segments' minimum
+    distances only the smaller one's hypot (their squares differ by more than the margin), no hypot of the
+    separation after the manoeuvre where its square shows it beyond R (outside the VO: that term is then exactly 0)
+    or beyond the minimum distance (it is then not the minimum), no division where a term is exactly 0 (outside R:
+    ``max((R - d) / R, 0)``; beyond the comfort range: the risk), the miss distance only for a give-way threat
+    near enough to need it. The former form is the oracle in tests/test_cdca_speed.py."""
     C, M = v_cand.shape[0], p.shape[0]
     delayed = q[Q_DELAYED] != 0.0
     comfort, side_range, look = par[C_COMFORT], par[C_SIDE_RANGE], par[C_LOOK]
-    # per obstacle: the first segment's clipped CPA parameter and its point (the same for every candidate)
-    w0e, w0n, a0, x0e, x0n, far2, skip = (np.empty(M), np.empty(M), np.empty(M), np.empty(M), np.empty(M),
-                                          np.empty(M), np.empty(M, np.bool_))
-    for m in range(M):
-        w0e[m], w0n[m] = vt[m, 0] - q[Q_VNOW_E], vt[m, 1] - q[Q_VNOW_N]
-        w2 = max(w0e[m] * w0e[m] + w0n[m] * w0n[m], 1e-12)
-        a0[m] = max(-(p[m, 0] * w0e[m] + p[m, 1] * w0n[m]) / w2, 0.0)
-        x0e[m], x0n[m] = p[m, 0] + w0e[m] * a0[m], p[m, 1] + w0n[m] * a0[m]
-        r = radius[m]
-        bound = max(max(comfort * r, side_range), r) + 1.0
-        far2[m] = bound * bound
-        skip[m] = comfort > 1.0 and r > 0.0 and r < 1e9
-    row = np.empty(M)
-    for c in range(C):
+    vce, vcn = np.empty(C), np.empty(C)
+    tau_a, tmax1_a, tau_l_a, t_look_a, tm2_a, tmax2_a = (np.empty(C), np.empty(C), np.empty(C), np.empty(C),
+                                                         np.empty(C), np.empty(C))
+    for c in range(C):  # per candidate: the times of the manoeuvre
+        vce[c], vcn[c] = v_cand[c, 0], v_cand[c, 1]
         hc = h[c]
         tau = min(delay[c], hc) if delayed else 0.0
         t_look = min((delay[c] if delayed else 0.0) + look, hc)
-        tau_l = min(delay[c], t_look) if delayed else 0.0
-        tmax1 = max(tau, 0.0)
-        tmax2 = hc - tau if delayed else hc
-        tm2 = max(tmax2, 0.0)
-        v_now = -math.inf
-        v_look = -math.inf
-        inside = False
-        for m in range(M):
-            pe, pn = p[m, 0], p[m, 1]
-            we, wn = vt[m, 0] - v_cand[c, 0], vt[m, 1] - v_cand[c, 1]
+        tau_a[c], t_look_a[c] = tau, t_look
+        tau_l_a[c] = min(delay[c], t_look) if delayed else 0.0
+        tmax1_a[c] = max(tau, 0.0)
+        tmax2_a[c] = hc - tau if delayed else hc
+        tm2_a[c] = max(tmax2_a[c], 0.0)
+    v_now_a, v_look_a, inside_a = np.full(C, -math.inf), np.full(C, -math.inf), np.zeros(C, np.bool_)
+    risk = np.zeros((C, M))  # the risk rows (0 where the pair is far)
+    far = np.zeros(C, np.bool_)
+    for m in range(M):
+        pe, pn, vte, vtn, r = p[m, 0], p[m, 1], vt[m, 0], vt[m, 1], radius[m]
+        # the first segment's clipped CPA parameter and its point (the same for every candidate)
+        w0e, w0n = vte - q[Q_VNOW_E], vtn - q[Q_VNOW_N]
+        w2 = max(w0e * w0e + w0n * w0n, 1e-12)
+        a0 = max(-(pe * w0e + pn * w0n) / w2, 0.0)
+        x0e, x0n = pe + w0e * a0, pn + w0n * a0
+        d0 = math.hypot(x0e, x0n)
+        bound = max(max(comfort * r, side_range), r) + 1.0
+        skip = comfort > 1.0 and r > 0.0 and r < 1e9
+        den, gwb, r2 = (comfort - 1.0) * r, max(comfort * r, side_range), r * r
+        fast = r > 0.0 and r < 1e9 and den > 0.0 and den < 1e100 and r2 > _LO
+        if skip:
+            _far_pass(pe, pn, w0e, w0n, a0, x0e, x0n, vte, vtn, vce, vcn, tau_a, tmax1_a, tau_l_a, t_look_a, tm2_a,
+                      bound * bound, delayed, far)
+        for c in range(C):
+            if skip and far[c]:
+                v_now_a[c] = max(v_now_a[c], 0.0)
+                v_look_a[c] = max(v_look_a[c], 0.0)
+                continue
+            we, wn = vte - vce[c], vtn - vcn[c]
+            tau, tau_l, t_look, tm2, tmax2 = tau_a[c], tau_l_a[c], t_look_a[c], tm2_a[c], tmax2_a[c]
             x1 = y1 = 0.0
+            hoisted = False
             if delayed:
-                t1 = min(a0[m], tmax1)
-                if t1 == a0[m]:  # the hoisted point (a signed zero of t gives the same point's hypot)
-                    x1, y1 = x0e[m], x0n[m]
+                t1 = min(a0, tmax1_a[c])
+                if t1 == a0:  # the hoisted point (a signed zero of t gives the same point's hypot)
+                    x1, y1, hoisted = x0e, x0n, True
                 else:
-                    x1, y1 = pe + w0e[m] * t1, pn + w0n[m] * t1
-                p2e, p2n = pe + w0e[m] * tau, pn + w0n[m] * tau
-                re = (pe + w0e[m] * tau_l) + we * (t_look - tau_l)
-                rn = (pn + w0n[m] * tau_l) + wn * (t_look - tau_l)
+                    x1, y1 = pe + w0e * t1, pn + w0n * t1
+                p2e, p2n = pe + w0e * tau, pn + w0n * tau
+                re = (pe + w0e * tau_l) + we * (t_look - tau_l)
+                rn = (pn + w0n * tau_l) + wn * (t_look - tau_l)
             else:
                 p2e, p2n = pe, pn
                 re, rn = pe + we * t_look, pn + wn * t_look
             w2 = max(we * we + wn * wn, 1e-12)
             t2 = min(max(-(p2e * we + p2n * wn) / w2, 0.0), tm2)
             x2, y2 = p2e + we * t2, p2n + wn * t2
-            if skip[m]:
-                f2 = far2[m]
-                if (x2 * x2 + y2 * y2 > f2 and re * re + rn * rn > f2
-                        and (not delayed or x1 * x1 + y1 * y1 > f2)):
-                    v_now = max(v_now, 0.0)
-                    v_look = max(v_look, 0.0)
-                    row[m] = 0.0
-                    continue
-            d2 = math.hypot(x2, y2) if tmax2 >= 0.0 else math.inf
+            s2, sr, s1 = x2 * x2 + y2 * y2, re * re + rn * rn, x1 * x1 + y1 * y1
             if delayed:
-                d1 = math.hypot(x1, y1) if tau >= 0.0 else math.inf
-                d = d1 if (d1 <= d2 or d1 != d1) else d2  # np.minimum: NaN propagates
+                sure = tau >= 0.0 and tmax2 >= 0.0 and s1 > _LO and s1 < _HI and s2 > _LO and s2 < _HI
+                if sure and s1 < s2 * _TIGHT:  # d1 < d2
+                    d = d0 if hoisted else math.hypot(x1, y1)
+                elif sure and s2 < s1 * _TIGHT:  # d2 < d1
+                    d = math.hypot(x2, y2)
+                else:
+                    d2 = math.hypot(x2, y2) if tmax2 >= 0.0 else math.inf
+                    d1 = (d0 if hoisted else math.hypot(x1, y1)) if tau >= 0.0 else math.inf
+                    d = d1 if (d1 <= d2 or d1 != d1) else d2  # np.minimum: NaN propagates
             else:
-                d = d2
-            miss = (p2e * wn - p2n * we) / math.sqrt(w2)
-            d_sep = math.hypot(re, rn)
-            r = radius[m]
-            inside = inside or d < r
-            v_now = max(v_now, max((r - d) / r, 0.0))
-            d_look = min(d_sep, d + (1e9 if d >= r else 0.0))
-            v_look = max(v_look, max((r - d_look) / r, 0.0))
-            row[m] = min(max(1.0 - (d - r) / ((comfort - 1.0) * r), 0.0), 1.0)
-            if give_way[m] and miss <= 0.0 and d < max(comfort * r, side_range):
+                d = math.hypot(x2, y2) if tmax2 >= 0.0 else math.inf
+            inside_a[c] = inside_a[c] or d < r
+            v_now, v_look = v_now_a[c], v_look_a[c]
+            if fast and d >= r and d < _HI:  # outside R: max((R - d) / R, 0) is 0
+                v_now = max(v_now, 0.0)
+                if sr > r2 * _WIDE and sr < _HI:  # d_look = min(d_sep, d + 1e9) >= R: 0
+                    v_look = max(v_look, 0.0)
+                else:
+                    d_look = min(math.hypot(re, rn), d + 1e9)
+                    v_look = max(v_look, max((r - d_look) / r, 0.0))
+                dr = d - r
+                risk[c, m] = 0.0 if dr >= den else min(max(1.0 - dr / den, 0.0), 1.0)  # (d - R) / den >= 1: 0
+            else:
+                v_now = max(v_now, max((r - d) / r, 0.0))
+                dd = d * d
+                if fast and d < r and dd > _LO and sr < _HI and sr > dd * _WIDE:  # d_sep > d: d_look = d + 0
+                    d_look = d + 0.0
+                else:
+                    d_look = min(math.hypot(re, rn), d + (1e9 if d >= r else 0.0))
+                v_look = max(v_look, max((r - d_look) / r, 0.0))
+                risk[c, m] = min(max(1.0 - (d - r) / den, 0.0), 1.0)
+            v_now_a[c], v_look_a[c] = v_now, v_look
+            if give_way[m] and d < gwb and (p2e * wn - p2n * we) / math.sqrt(w2) <= 0.0:  # miss <= 0
                 wrong_side[c] = True
-        violation[c] = v_now + v_look
-        free[c] = not inside
-        risk_sum[c] = pairwise_sum(row, M)
+    for c in range(C):
+        violation[c] = v_now_a[c] + v_look_a[c]
+        free[c] = not inside_a[c]
+        risk_sum[c] = pairwise_sum(risk[c], M)
 
 
 @njit(cache=True)

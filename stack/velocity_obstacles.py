@@ -178,9 +178,14 @@ def swept_path(own_m: tuple[float, float], course0_rad: float, courses_rad: np.n
 @njit(cache=True)
 def resolve_kernel(p_rel, v_t, r2_release, v_cand, rp_e, rp_n, speed, horizon, ts, never):  # pragma: no cover - jit
     """Numba kernel of :meth:`VelocityObstacleCDCA._resolve_time`: per candidate, the first grid time
-    at which resuming the route is safe (early exit), else ``never``."""
+    at which resuming the route is safe (early exit), else ``never``.
+
+    A time is safe when every obstacle's test passes, each computed on its own from the same numbers, so the order
+    in which the obstacles are tested does not change the verdict: the obstacle that failed last is tested first
+    (it usually fails again at the next time and for the next candidate), which saves most of the tests."""
     C, M, K = v_cand.shape[0], p_rel.shape[0], ts.shape[0]
     out = np.empty(C)
+    first = 0  # the obstacle that was unsafe last
     for c in range(C):
         vce, vcn = v_cand[c, 0], v_cand[c, 1]
         out[c] = never
@@ -195,7 +200,8 @@ def resolve_kernel(p_rel, v_t, r2_release, v_cand, rp_e, rp_n, speed, horizon, t
             if rem < 0.0:
                 rem = 0.0
             ok = True
-            for m in range(M):
+            for j in range(M):
+                m = first if j == 0 else (j - 1 if j <= first else j)  # first, then the others in order
                 we = v_t[m, 0] - vre
                 wn = v_t[m, 1] - vrn
                 pe = p_rel[m, 0] + (v_t[m, 0] - vce) * t
@@ -209,6 +215,7 @@ def resolve_kernel(p_rel, v_t, r2_release, v_cand, rp_e, rp_n, speed, horizon, t
                 dn = pn + wn * tcl
                 if not de * de + dn * dn > r2_release[m]:
                     ok = False
+                    first = m
                     break
             if ok:
                 out[c] = t
