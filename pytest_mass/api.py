@@ -196,9 +196,16 @@ def run(scenario: Scenario | str | Path | Mapping[str, Any], *, weather: str | W
                 cause.add_note(f"pytest-mass: {crash}; no recording of the partial run "
                                f"({type(exc).__name__}: {exc})")
         raise cause from None
-    result = _judge(sc, item_id, w, rp, seed, trace, time.perf_counter() - t0)
-    if rrd_path is not None or live_url is not None:
-        result.rrd_path = _record(result, rrd_path, live_url)
+    wall_time_s = time.perf_counter() - t0
+    if rrd_path is None and live_url is None:
+        return _judge(sc, item_id, w, rp, seed, trace, wall_time_s)
+    from pytest_mass.record.compose import record_judging
+
+    # the judge runs once the trace is logged, while rerun's threads encode and write it
+    result, result_path = record_judging(sc, trace, item_id, w.severity,
+                                         lambda: _judge(sc, item_id, w, rp, seed, trace, wall_time_s),
+                                         None if rrd_path is None else Path(rrd_path), live_url)
+    result.rrd_path = result_path
     return result
 
 

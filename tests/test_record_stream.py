@@ -88,3 +88,33 @@ def test_write_stream_frees_on_error_and_keeps_the_blueprint(tmp_path: Path) -> 
                  if "ViewBlueprint:display_name" in c.to_record_batch().schema.names]
         assert [c.to_record_batch().column("ViewBlueprint:display_name").to_pylist() for c in views] == [[["only view"]]]
         assert read_entity_rows(path)["/s"] == 50
+
+
+def test_a_late_verdict_records_the_same_and_a_failing_one_leaves_no_file(tmp_path: Path) -> None:
+    from pytest_mass.record.writer import Verdict
+
+    trace = synthetic_trace(300, 1)
+    given = dict(pi_rows=[("mpd_m", 812.0, ">= 500 m", "pass")], pis={"mpd_m": 812.0},
+                 properties={"scenario": {"name": "late"}})
+    order: list[str] = []
+    write_recording(tmp_path / "now.rrd", item_id="late", trace=trace, severity=0.3, **given)
+
+    def verdict() -> Verdict:
+        order.append("judged")
+        return Verdict(**given)
+
+    write_recording(tmp_path / "late.rrd", item_id="late", trace=trace, severity=0.3, verdict=verdict)
+    assert order == ["judged"]
+    assert read_entity_rows(tmp_path / "now.rrd") == read_entity_rows(tmp_path / "late.rrd")
+
+    def broken() -> Verdict:
+        raise RuntimeError("judge failed")
+
+    with pytest.raises(RuntimeError, match="judge failed"):
+        write_recording(tmp_path / "broken.rrd", item_id="late", trace=trace, severity=0.3, verdict=broken)
+    assert not (tmp_path / "broken.rrd").exists() and not list(tmp_path.glob(".*.part"))
+    with pytest.raises(ValueError, match="or verdict"):
+        write_recording(tmp_path / "both.rrd", item_id="late", trace=trace, severity=0.3, verdict=verdict,
+                        **given)
+    with pytest.raises(ValueError, match="or verdict"):
+        write_recording(tmp_path / "none.rrd", item_id="late", trace=trace, severity=0.3)

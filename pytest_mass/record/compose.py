@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import weakref
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -15,28 +16,45 @@ import numpy as np
 
 from pytest_mass.plain import plain
 from pytest_mass.record.colreg import colreg_properties
-from pytest_mass.record.writer import write_recording
+from pytest_mass.record.writer import Verdict, write_recording
 from pytest_mass.world.chart import load_port
 
 if TYPE_CHECKING:
     from pytest_mass.result import RunResult
+    from pytest_mass.scenario.schema import Scenario
+    from pytest_mass.trace import Trace
     from pytest_mass.world.chart import LocalChart
 
 
 def record_result(result: RunResult, path: Path | None, live_url: str | None = None) -> Path | None:
     """Write the recording of ``result`` to ``path`` (atomically; None: no file) and stream the same
     messages to ``live_url`` (a running viewer or server; None: no live view); return ``path``."""
+    return _write(result.scenario, result.trace, result.item_id, result.weather.severity, path, live_url,
+                  lambda: verdict_of(result))
+
+
+def record_judging(scenario: Scenario, trace: Trace, item_id: str, severity: float, judge: Callable[[], RunResult],
+                   path: Path | None, live_url: str | None = None) -> tuple[RunResult, Path | None]:
+    """Record a run while it is judged: the trace goes to the stream first, then ``judge()`` runs (while
+    rerun's threads encode and write what was logged), then its verdict is logged and the file closed.
+    The same recording as :func:`record_result` of the judged result; returns (result, path)."""
+    judged: list[RunResult] = []
+
+    def verdict() -> Verdict:
+        judged.append(judge())
+        return verdict_of(judged[0])
+
+    written = _write(scenario, trace, item_id, severity, path, live_url, verdict)
+    return judged[0], written
+
+
+def verdict_of(result: RunResult) -> Verdict:
+    """The PI rows (thresholds and verdicts first, then the other PIs as 'info') and the properties."""
     sc = result.scenario
     checked = {v.key for v in result.verdicts}
     rows: list[tuple[str, object, str, str]] = [
         (v.key, v.value, v.threshold, "pass" if v.passed else "FAIL") for v in result.verdicts]
     rows += [(k, v, "-", "info") for k, v in result.pis.items() if k not in checked]
-    bathymetry = occupancy = None
-    port = load_port(sc.port)
-    if not port.is_open_sea and sc.origin is not None:
-        chart = port.local(*sc.origin)
-        bathymetry = _frozen_depth_grid(chart)
-        occupancy = chart.occupancy(result.trace.own_draft_m, sc.own_ship.min_ukc_m)
     properties = {
         "scenario": {"name": sc.name, "description": sc.description, "file": str(sc.source or ""),
                      "seed": result.seed, "item_id": result.item_id,
@@ -45,10 +63,19 @@ def record_result(result: RunResult, path: Path | None, live_url: str | None = N
         "radar": plain(result.radar.as_dict()),
         "colreg": colreg_properties(result.colreg, result.trace.target_ids),
     }
-    return write_recording(path, item_id=result.item_id, trace=result.trace, pi_rows=rows, pis=result.pis,
-                           properties=properties, severity=result.weather.severity,
-                           origin_lat_lon=sc.origin, bathymetry=bathymetry, occupancy=occupancy,
-                           live_url=live_url)
+    return Verdict(rows, result.pis, properties)
+
+
+def _write(sc: Scenario, trace: Trace, item_id: str, severity: float, path: Path | None, live_url: str | None,
+           verdict: Callable[[], Verdict]) -> Path | None:
+    bathymetry = occupancy = None
+    port = load_port(sc.port)
+    if not port.is_open_sea and sc.origin is not None:
+        chart = port.local(*sc.origin)
+        bathymetry = _frozen_depth_grid(chart)
+        occupancy = chart.occupancy(trace.own_draft_m, sc.own_ship.min_ukc_m)
+    return write_recording(path, item_id=item_id, trace=trace, verdict=verdict, severity=severity,
+                           origin_lat_lon=sc.origin, bathymetry=bathymetry, occupancy=occupancy, live_url=live_url)
 
 
 _FROZEN: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

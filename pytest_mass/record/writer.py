@@ -23,7 +23,7 @@ the stored numbers stay east-north, the view shows north up.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -58,25 +58,38 @@ SPATIAL_ROOTS = ("/world", "/sensors", "/stack", "/map")
 """Top-level entities of the 2-D map; each carries the north-up flip transform."""
 
 
+@dataclass(frozen=True)
+class Verdict:
+    """What the recording shows of the judge: ``pi_rows`` ``(pi name, value, threshold text, verdict)``
+    with verdict ``'pass'``, ``'FAIL'`` or ``'info'``; ``pis`` the raw PI values; ``properties`` groups
+    of plain values (``{"scenario": {...}, "weather": {...}, "radar": {...}, "colreg": {...}}``) stored
+    as recording properties."""
+
+    pi_rows: list[tuple[str, object, str, str]]
+    pis: Mapping[str, float | bool | str]
+    properties: Mapping[str, Mapping]
+
+
 def write_recording(
     path: Path | None,
     *,
     item_id: str,
     trace: Trace,
-    pi_rows: list[tuple[str, object, str, str]],
-    pis: dict[str, float | bool | str],
-    properties: dict[str, dict],
+    pi_rows: list[tuple[str, object, str, str]] | None = None,
+    pis: dict[str, float | bool | str] | None = None,
+    properties: dict[str, dict] | None = None,
     severity: float,
     origin_lat_lon: tuple[float, float] | None = None,
     bathymetry: tuple[np.ndarray, float, float, float] | None = None,
     occupancy: OccupancyGrid | None = None,
     live_url: str | None = None,
+    verdict: Callable[[], Verdict] | None = None,
 ) -> Path | None:
     """Write the whole run to ``path`` atomically (and/or stream it to ``live_url``); return ``path``.
 
-    ``pi_rows`` are ``(pi name, value, threshold text, verdict)`` with verdict ``'pass'``,
-    ``'FAIL'`` or ``'info'``; ``pis`` the raw PI values; ``properties`` groups of plain values
-    (``{"scenario": {...}, "weather": {...}, "radar": {...}}``) stored as recording properties;
+    ``pi_rows``, ``pis`` and ``properties`` as in :class:`Verdict`; or ``verdict``, a function that
+    returns them, which is called once the trace is logged, so that the judge runs while rerun's
+    threads encode and write the trace (the same messages; an exception in it leaves no file).
     ``severity`` (0..1) colours the radar detections; ``origin_lat_lon`` (degrees) adds
     geographic entities under ``/geo`` for the map view; ``bathymetry`` is ``(depth_m (ny, nx),
     east0_m, north0_m, cell_m)`` with row 0 the southern edge and cell centres at
@@ -86,11 +99,17 @@ def write_recording(
     """
     if path is None and live_url is None:
         raise ValueError("write_recording: give a path, a live_url or both")
+    given = (pi_rows, pis, properties)
+    if (verdict is None and None in given) or (verdict is not None and given != (None, None, None)):
+        raise ValueError("write_recording: give pi_rows, pis and properties, or verdict")
+    if verdict is None:
+        fixed = Verdict(*given)
+        verdict = lambda: fixed  # noqa: E731
     layout = plan_layout(trace, bathymetry, occupancy)
     blueprint = default_blueprint(trace, geo=origin_lat_lon is not None, pi_table=True, bounds_m=layout.bounds_m,
                                   exaggeration=layout.exaggeration)
-    args = dict(item_id=item_id, trace=trace, pi_rows=pi_rows, pis=pis, properties=properties, severity=severity,
-                origin_lat_lon=origin_lat_lon, bathymetry=bathymetry, occupancy=occupancy, layout=layout)
+    args = dict(item_id=item_id, trace=trace, verdict=verdict, severity=severity, origin_lat_lon=origin_lat_lon,
+                bathymetry=bathymetry, occupancy=occupancy, layout=layout)
     live = [rr.GrpcSink(live_url)] if live_url is not None else []
     stream = dict(application_id=APPLICATION_ID, recording_id=recording_id(item_id), blueprint=blueprint)
     if path is None:
@@ -140,14 +159,12 @@ def legend_entries(trace: Trace, severity: float, bands: list[DepthBand], safe_d
     return out
 
 
-def _log_run(rec: rr.RecordingStream, *, item_id: str, trace: Trace, pi_rows: list[tuple[str, object, str, str]],
-             pis: Mapping[str, float | bool | str], properties: Mapping[str, Mapping], severity: float,
-             origin_lat_lon: tuple[float, float] | None,
+def _log_run(rec: rr.RecordingStream, *, item_id: str, trace: Trace, verdict: Callable[[], Verdict],
+             severity: float, origin_lat_lon: tuple[float, float] | None,
              bathymetry: tuple[np.ndarray, float, float, float] | None,
              occupancy: OccupancyGrid | None, layout: Layout) -> None:
+    """The trace's entities first, then (once ``verdict()`` returns) the properties, PI table and COLREG."""
     rec.send_recording_name(item_id)
-    log_properties(rec, item_id=item_id, trace=trace, pis=pis, pi_rows=pi_rows, properties=properties,
-                   severity=severity, origin_lat_lon=origin_lat_lon)
     for root in SPATIAL_ROOTS:
         log_style(rec, root, rr.Transform3D, scale=[1.0, -1.0, 1.0])
     t = np.asarray(trace.t_s, dtype=np.float64)
@@ -160,7 +177,10 @@ def _log_run(rec: rr.RecordingStream, *, item_id: str, trace: Trace, pi_rows: li
     log_legend(rec, layout.bounds_m, legend_entries(trace, severity, bands, layout.safe_depth_m))
     log_scene(rec, trace, t, layout.exaggeration, bathymetry, bands,
               layout.bounds_m or (-500.0, 500.0, -500.0, 500.0))
-    log_report(rec, item_id, pi_rows)
-    log_colreg(rec, properties.get("colreg"))
     if origin_lat_lon is not None:
         log_geo(rec, trace, t, origin_lat_lon)
+    judged = verdict()
+    log_properties(rec, item_id=item_id, trace=trace, pis=judged.pis, pi_rows=judged.pi_rows,
+                   properties=judged.properties, severity=severity, origin_lat_lon=origin_lat_lon)
+    log_report(rec, item_id, judged.pi_rows)
+    log_colreg(rec, judged.properties.get("colreg"))
