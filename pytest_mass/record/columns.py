@@ -41,13 +41,18 @@ def log_series(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: list
     ``Scalars`` batch: one ``SeriesLines`` name and colour per series), so a plot is one chunk
     instead of one per series. Rows where no series is finite are left out; a non-finite sample of
     one series stays in its row as NaN."""
-    v = np.column_stack([np.asarray(x, dtype=np.float64) for x in values])
+    v = np.column_stack([np.asarray(x, dtype=np.float64) for x in values])  # a new array: ours to change
     finite = np.isfinite(v)
-    keep = rows_any(finite)
-    if not keep.any():
+    if not len(v):
         return
+    if not finite.all():  # (a whole run's series are mostly finite: then nothing to leave out or replace)
+        keep = rows_any(finite)
+        if not keep.any():
+            return
+        v[~finite] = np.nan
+        t, v = t[keep], v[keep]
     log_style(rec, entity, rr.SeriesLines, names=names, colors=colors)
-    send(rec, entity, t[keep], rr.Scalars.columns(scalars=np.where(finite[keep], v[keep], np.nan)))
+    send(rec, entity, t, rr.Scalars.columns(scalars=v))
 
 
 STYLE_CACHE_SIZE = 4096
