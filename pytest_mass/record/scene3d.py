@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from pytest_mass.record.columns import entity_part, send
+from pytest_mass.record.columns import entity_part, log_style, send
 from pytest_mass.record.maps import MAP_CACHE, DepthBand, chart_rgba
 from pytest_mass.record.style import OWN_COLOR, TARGET_COLORS, WATER_SURFACE_COLOR, dim
 from pytest_mass.record.world import hull_rows
@@ -116,10 +116,10 @@ def log_scene(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, k: float,
     for name, pos, heading, length, beam, draft, color in ships:
         ent = f"{SCENE}/ships/{name}"
         verts, tris = hull_mesh(length, beam, draft * k, FREEBOARD_RATIO * draft * k)
-        rec.log(ent, rr.Mesh3D(vertex_positions=verts, triangle_indices=tris, albedo_factor=color), static=True)
+        log_style(rec, ent, rr.Mesh3D, vertex_positions=verts, triangle_indices=tris, albedo_factor=color)
         label = "own ship" if name == "own_ship" else str(name)
-        rec.log(f"{ent}/label", rr.Points3D([[0.0, 0.0, 2.0 * FREEBOARD_RATIO * draft * k]], colors=[color],
-                                            radii=[-3.0], labels=[label], show_labels=True), static=True)
+        log_style(rec, f"{ent}/label", rr.Points3D, positions=[[0.0, 0.0, 2.0 * FREEBOARD_RATIO * draft * k]],
+                  colors=[color], radii=[-3.0], labels=[label], show_labels=True)
         yaw = 0.5 * np.pi - heading[h]  # compass heading -> angle of the bow from east, counter-clockwise
         quat = np.stack([np.zeros_like(yaw), np.zeros_like(yaw), np.sin(0.5 * yaw), np.cos(0.5 * yaw)], axis=-1)
         send(rec, ent, t[h], rr.Transform3D.columns(translation=np.c_[pos[h], np.zeros(len(h))], quaternion=quat))
