@@ -129,3 +129,29 @@ def test_plan_with_ais_off_or_no_steps() -> None:
     z = np.zeros((1, 50))
     plan = AisPlan(tx, FRAME, np.random.default_rng(0), None, 0.5, np.zeros((1, 50, 2)), z, z, z)
     assert plan.next_due_s == math.inf and plan.step(49, 24.5, 0.0, 0.0) == []
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_plan_following_the_own_ship_is_the_simulator(seed: int) -> None:
+    """``AisPlan.follow``: called only at the steps of receptions (``next_due_s``), with the own ship's positions of
+    the earlier steps looked up in its track, the plan hands out the simulator's reports at the same steps."""
+    n_steps, dt = 3000, 0.2
+    params = AisParams(slot_loss_prob=0.2, latency_max_s=3.0, vhf_range_class_a_m=20_000.0,
+                       vhf_range_class_b_m=15_000.0)
+    g, tx, pos, hdg, spd, yaw = _traffic(seed, n_steps, dt, False)
+    own = g.normal(0.0, 100.0, 2) + 4.0 * g.normal(size=2) * (np.arange(n_steps) * dt)[:, None]
+    sim = AisSimulator(tx, FRAME, np.random.default_rng(seed), params)
+    plan = AisPlan(tx, FRAME, np.random.default_rng(seed), params, dt, pos, hdg, spd, yaw)
+    track = np.full((n_steps, 2), np.nan)  # filled step by step, as the ship's record is
+    plan.follow(track[:, 0], track[:, 1])
+    calls = 0
+    for i in range(n_steps):
+        t = i * dt
+        track[i] = own[i]
+        a = sim.step(t, pos[:, i], hdg[:, i], spd[:, i], yaw[:, i], own[i])
+        b = []
+        if t >= plan.next_due_s:
+            calls += 1
+            b = plan.step(i, t, float(own[i, 0]), float(own[i, 1]))
+        assert [repr(x) for x in a] == [repr(x) for x in b]
+    assert 0 < calls < len(plan._calls)

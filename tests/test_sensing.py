@@ -137,3 +137,42 @@ def test_ideal_weather_is_not_restricted():
     r = run(SCENARIOS / "small_craft_no_ais.yaml")
     assert not r.trace.stack_restricted_visibility.any() and "colreg_score.rule19.craft" not in r.pis
     assert len(r.trace.ais_t_rx_s) == 0 and r.passed
+
+
+def _trace_digest(tr) -> dict:
+    return {name: np.ascontiguousarray(v).tobytes() for name, v in sorted(vars(tr).items())
+            if isinstance(v, np.ndarray) and v.dtype != object}
+
+
+@pytest.mark.parametrize("case", ["imazu/imazu_14.yaml", "sensors/fog_crossing.yaml"])
+def test_ais_following_the_own_ship_gives_the_same_run(case, monkeypatch) -> None:
+    """With the own ship's record attached (``SensorSuite.follow_own_ship``) an AIS transmission is no event of its
+    own (its VHF range is tested at its reception's step, with the own position of its step): fewer steps leave
+    the quiet-step kernel, and the whole trace and the PIs are the same as without it."""
+    import pytest_mass.loop.runner as runner
+    from pytest_mass.loop.sensing import SensorSuite
+
+    sc = load_scenario(SCENARIOS.parent / case)
+    observed: list[int] = []
+    plain_observe = SensorSuite.observe
+
+    def counting(self, *args):
+        observed[-1] += 1
+        return plain_observe(self, *args)
+
+    monkeypatch.setattr(SensorSuite, "observe", counting)
+    observed.append(0)
+    plain = run(sc)
+    built = runner._build
+
+    def following(*args, **kwargs):
+        out = built(*args, **kwargs)
+        out[3].follow_own_ship(out[1]._rec)  # (chart, ship, trace, suite, context)
+        return out
+
+    monkeypatch.setattr(runner, "_build", following)
+    observed.append(0)
+    followed = run(sc)
+    assert _trace_digest(followed.trace) == _trace_digest(plain.trace)
+    assert repr(sorted(followed.pis.items())) == repr(sorted(plain.pis.items()))
+    assert len(plain.trace.ais_t_rx_s) > 20 and observed[1] < observed[0]

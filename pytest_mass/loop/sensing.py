@@ -39,6 +39,7 @@ from pytest_mass.sensors.radar import Radar, RadarScan
 from pytest_mass.sensors.radar_profile import RadarProfile
 from pytest_mass.trace import Trace
 from pytest_mass.world.geo import LocalFrame
+from pytest_mass.world.s175_kernels import REC_EAST, REC_NORTH
 from pytest_mass.world.weather import Weather
 
 MODEL_HEIGHT_M = {"s175": 30.0}
@@ -178,6 +179,15 @@ class SensorSuite:
         if self._faults_any:  # the position after the faults (without faults, the GNSS fixes are the column)
             self._tr.gnss_position_m[i] = reading.position_m
         return Observation(t, reading, detections, ais, sightings)
+
+    def follow_own_ship(self, record: np.ndarray) -> None:
+        """Let the AIS receiver take the own ship's true position of past steps from ``record`` ((N, REC_COLS), the
+        own ship's record of its nav reads, row ``s`` = step ``s``, filled as the steps are made: ``S175`` with
+        ``record_steps``): an AIS transmission then is no event of its own; its VHF range is tested at its
+        reception's step, with the own position of its own step (``AisPlan.follow``), and the same reports result."""
+        if self.ais is not None:
+            self.ais.follow(record[:, REC_EAST], record[:, REC_NORTH])
+            self._ais_due = self.ais.next_due_s
 
     def quiet_until_s(self) -> float:
         """The first time at which a step is not quiet for the sensors (a radar scan, an AIS delivery or a look

@@ -60,9 +60,12 @@ class AisPlan:
         yaw = np.ascontiguousarray(yaw_rates_rad_s, dtype=float).reshape(k, n_steps)
         self._pending: list[AisReception] = []
         self._call = 0
+        self._track_e: np.ndarray | None = None  # the own ship's true positions by step (follow)
+        self._track_n: np.ndarray | None = None
         self.transmitted = sim.transmitted
         if not (n_steps and sim._enabled.any()):  # nothing is ever scheduled (the simulator's earliest is inf)
             self._calls: list[int] = []
+            self._first_rx = [math.inf]
             self.next_due_s = math.inf
             return
         # the simulator's first schedule check (step 0): the random phase of every target's first report
@@ -88,17 +91,42 @@ class AisPlan:
         self._range = r.tolist()
         self._r2_in, self._r2_out = (r * r * (1.0 - _TIGHT)).tolist(), (r * r * (1.0 + _TIGHT)).tolist()
         self._static = sim._report_static
+        # per call: the earliest reception of its transmissions whose slot is not lost, and of all later calls
+        rx = np.where(fx[7] != 0.0, values[0], math.inf)
+        first = np.minimum.reduceat(rx, call_lo[:-1]) if rx.size else rx
+        self._first_rx = [*np.minimum.accumulate(first[::-1])[::-1].tolist(), math.inf]
         self._utc_offset_s = p.utc_offset_s
         self.next_due_s = self._calls[0] * self.dt_s if self._calls else math.inf
 
+    def follow(self, east_m: np.ndarray, north_m: np.ndarray) -> None:
+        """Take the own ship's true position at step ``s`` from ``east_m[s]``, ``north_m[s]`` (filled by the time of
+        any later step, e.g. views of the ship's record of its nav reads) instead of waiting for the steps of the
+        transmissions: then only receptions are due (:attr:`next_due_s`), and a transmission's VHF range is tested
+        at the first step at or after it at which :meth:`step` is called, with the own position of its own step."""
+        self._track_e, self._track_n = east_m, north_m
+        self.next_due_s = self._next_due()
+
+    def _next_due(self) -> float:
+        """The earliest time at which :meth:`step` can hand out a report or must test a transmission."""
+        pending, c = self._pending, self._call
+        if self._track_e is not None:  # the transmissions' ranges can wait for their receptions
+            nxt = self._first_rx[c]
+        else:
+            nxt = self._calls[c] * self.dt_s if c < len(self._calls) else math.inf
+        return min(nxt, pending[0].report.t_rx_s) if pending else nxt
+
     def step(self, i: int, t_s: float, own_east_m: float, own_north_m: float) -> list[AisReception]:
         """The reports received by step ``i`` (time ``t_s``, the own ship at ``own_east_m``, ``own_north_m``): the
-        transmissions of the steps up to ``i`` within VHF range join the pending reports, and those received by
-        ``t_s`` are handed out, in order of reception time."""
-        calls, pending = self._calls, self._pending
+        transmissions of the steps up to ``i`` within VHF range of the own ship of their step join the pending
+        reports, and those received by ``t_s`` are handed out, in order of reception time."""
+        calls, pending, track_e, track_n = self._calls, self._pending, self._track_e, self._track_n
         c = self._call
         while c < len(calls) and calls[c] <= i:
-            self._transmit(c, own_east_m, own_north_m)
+            s = calls[c]
+            if s == i or track_e is None or track_n is None:
+                self._transmit(c, own_east_m, own_north_m)
+            else:
+                self._transmit(c, float(track_e[s]), float(track_n[s]))
             c += 1
         self._call = c
         k = 0
@@ -106,8 +134,7 @@ class AisPlan:
             k += 1
         out = pending[:k]
         del pending[:k]
-        nxt = calls[c] * self.dt_s if c < len(calls) else math.inf
-        self.next_due_s = min(nxt, pending[0].report.t_rx_s) if pending else nxt
+        self.next_due_s = self._next_due()
         return out
 
     def _transmit(self, c: int, own_e: float, own_n: float) -> None:
