@@ -176,3 +176,29 @@ def test_ais_following_the_own_ship_gives_the_same_run(case, monkeypatch) -> Non
     assert _trace_digest(followed.trace) == _trace_digest(plain.trace)
     assert repr(sorted(followed.pis.items())) == repr(sorted(plain.pis.items()))
     assert len(plain.trace.ais_t_rx_s) > 20 and observed[1] < observed[0]
+
+
+def test_target_yaw_rates_are_the_gradient_of_the_unwrapped_headings() -> None:
+    """``sensing.target_yaw_rates`` skips the unwrap of the targets that hold their heading; the former form
+    ``np.gradient(np.unwrap(h, axis=1), dt, axis=1)`` (zeros for one step) is the oracle, bit for bit, on tracks
+    that hold, turn through north, jump, and hold at +0.0, -0.0 or both."""
+    from pytest_mass.loop.sensing import target_yaw_rates
+
+    g = np.random.default_rng(0)
+    for _ in range(300):
+        k, n = int(g.integers(0, 12)), int(g.integers(1, 400))
+        h = np.repeat(g.uniform(0, 2 * np.pi, (k, 1)), n, 1)
+        for j in range(k):
+            kind = int(g.integers(0, 5))
+            if kind == 1:
+                h[j] = (h[j, 0] + np.cumsum(g.normal(0, 0.3, n))) % (2 * np.pi)
+            elif kind == 2:
+                h[j] = -0.0 if g.random() < 0.5 else 0.0
+            elif kind == 3:
+                h[j, g.integers(0, n):] = g.uniform(0, 6.3)
+            elif kind == 4:
+                h[j] = np.where(g.random(n) < 0.5, -0.0, 0.0)
+        dt = float(g.choice([0.1, 0.2, 0.25, 1 / 3]))
+        former = np.gradient(np.unwrap(h, axis=1), dt, axis=1) if n > 1 else np.zeros((k, 1))
+        got = target_yaw_rates(h, dt)
+        assert got.shape == former.shape and got.tobytes() == former.tobytes()

@@ -105,6 +105,18 @@ def target_heights_m(scenario: Scenario) -> np.ndarray:
                      * (t.hull_m[0] / S175_LENGTH_M) for t in scenario.targets], float)
 
 
+def target_yaw_rates(headings_rad: np.ndarray, dt_s: float) -> np.ndarray:
+    """The targets' rates of turn (K, N): ``np.gradient(np.unwrap(h, axis=1), dt_s, axis=1)`` (zeros for one step).
+    A target that holds its heading gets its zeros without the two calls (its unwrapped headings are h + 0.0, their
+    differences +0.0: the same zeros), so that a hundred straight runs cost no unwrap of their whole tracks."""
+    k, n = headings_rad.shape
+    yaw = np.zeros((k, n if n > 1 else 1))
+    turning = np.flatnonzero(np.ptp(headings_rad, axis=1) != 0.0) if n > 1 else np.zeros(0, np.int64)
+    if turning.size:
+        yaw[turning] = np.gradient(np.unwrap(headings_rad[turning], axis=1), dt_s, axis=1)
+    return yaw
+
+
 class SensorSuite:
     """Every sensor of one run and the faults acting on them (see the module docstring)."""
 
@@ -127,7 +139,7 @@ class SensorSuite:
         self._pos, self._hdg, self._spd = tr.target_position_m, tr.target_heading_rad, tr.target_speed_mps
         self._vel = np.stack([self._spd * np.sin(self._hdg), self._spd * np.cos(self._hdg)], axis=-1)
         dt = scenario.dt_s
-        self._yaw = np.gradient(np.unwrap(self._hdg, axis=1), dt, axis=1) if tr.n_steps > 1 else np.zeros((k, 1))
+        self._yaw = target_yaw_rates(self._hdg, dt)
         self.ais: AisPlan | None = None
         self.lookout: Lookout | None = None
         if cfg.ais_enabled and k:
