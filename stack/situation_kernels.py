@@ -26,7 +26,7 @@ from numba import njit
 from pytest_mass import interfaces
 
 from .scan_kernels import ais_pairs, cpa_geometry, cpa_sigma, drop_stale_cache, py_hypot, wrap
-from .small_linalg import dot, inv, matmul, matmul_bt, matvec, solve, vecmat
+from .small_linalg import dot, inv, joseph, matmul, matmul_bt, matmul_bt_to, matvec, solve, vecmat
 
 drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")),
                  str(Path(__file__).with_name("small_linalg.py")))
@@ -73,7 +73,8 @@ def ais_states(rows, t_s, P0, q, expo):  # pragma: no cover - jit
             Q[0, 0] = Q[1, 1] = q * a
             Q[0, 2] = Q[1, 3] = Q[2, 0] = Q[3, 1] = q * b
             Q[2, 2] = Q[3, 3] = q * c
-            P[k] = matmul_bt(FP, F) + Q  # FP @ F.T + Q
+            matmul_bt_to(FP, F, P[k])  # FP @ F.T, then + Q
+            P[k] += Q
         else:
             P[k] = P0
     return x, P
@@ -157,7 +158,7 @@ def kf_update(x, P, z, R, H):  # pragma: no cover - jit
         K = matmul(PHT, inv(S))  # PHT @ solve(S, I)
         xo[k] = xk + matvec(K, y)
         I_KH = eye4 - (K.copy() if eye_h and _exact_operand(K) else matmul(K, H))
-        Po[k] = matmul_bt(matmul(I_KH, Pk), I_KH) + matmul_bt(matmul(K, Rk), K)  # the Joseph form
+        joseph(I_KH, Pk, K, Rk, Po[k])  # (I_KH @ P) @ I_KH.T + (K @ R) @ K.T
     return xo, Po
 
 

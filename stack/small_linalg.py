@@ -9,9 +9,10 @@ github.com/OpenMathLib/OpenBLAS ``kernel/x86_64``, ``lapack/getf2``, ``lapack/ge
 random cases per operation and shape, with zeros, signed zeros, 6 decades of scale, integer matrices with pivot
 ties; ``tests/test_small_linalg.py`` re-checks against NumPy where the running machine's BLAS is this one):
 
-* :func:`matmul` / :func:`matmul_bt` (``A @ B`` / ``A @ B.T``, dgemm's small-matrix kernel): each entry is a
-  fused multiply-add chain over k from +0.0, ``acc = fma(a_ip, b_pj, acc)``;
-* :func:`matvec` (``A @ x``, dgemv_t): 4 columns: ``(0 + a0 x0 + a2 x2) + (0 + a1 x1 + a3 x3)`` with rounded
+* :func:`matmul` / :func:`matmul_bt` (``A @ B`` / ``A @ B.T``, dgemm's small-matrix kernel; ``*_to`` in place,
+  :func:`joseph` the Joseph form of four of them): each entry is a fused multiply-add chain over k from +0.0,
+  ``acc = fma(a_ip, b_pj, acc)``;
+* :func:`matvec` / :func:`matvec_to` (``A @ x``, dgemv_t): 4 columns: ``(0 + a0 x0 + a2 x2) + (0 + a1 x1 + a3 x3)`` with rounded
   products (two SIMD lanes, then a horizontal add); 2 columns: ``0 + fma(a0, x0, a1 x1)``;
 * :func:`vecmat` (``x @ A``, dgemv_n, 2 or 4 rows, 4 columns): ``0 + fma(a3, x3, fma(a2, x2, fma(a0, x0,
   a1 x1)))``;
@@ -52,41 +53,54 @@ def fma(typingctx, a, b, c):  # noqa: ARG001 - numba's intrinsic signature
 
 
 @njit(cache=True)
-def matmul(A, B):  # pragma: no cover - jit
-    """``A @ B`` of 2-D float64 arrays (any layout): each entry a fused multiply-add chain over k from +0.0."""
+def matmul_to(A, B, C):  # pragma: no cover - jit
+    """``C[:] = A @ B`` of 2-D float64 arrays (any layout; ``C`` overlaps neither): each entry a fused
+    multiply-add chain over k from +0.0. Writing into ``C`` saves the allocation (~0.3 us in numba)."""
     n, k = A.shape
     m = B.shape[1]
-    C = np.empty((n, m))
     for i in range(n):
         for j in range(m):
             acc = 0.0
             for p in range(k):
                 acc = fma(A[i, p], B[p, j], acc)
             C[i, j] = acc
-    return C
 
 
 @njit(cache=True)
-def matmul_bt(A, B):  # pragma: no cover - jit
-    """``A @ B.T`` of 2-D float64 arrays (any layout), as :func:`matmul` (BLAS' chain does not depend on the
-    operands' layout)."""
+def matmul_bt_to(A, B, C):  # pragma: no cover - jit
+    """``C[:] = A @ B.T`` (any layouts; ``C`` overlaps neither), as :func:`matmul_to` (BLAS' chain does not
+    depend on the operands' layout)."""
     n, k = A.shape
     m = B.shape[0]
-    C = np.empty((n, m))
     for i in range(n):
         for j in range(m):
             acc = 0.0
             for p in range(k):
                 acc = fma(A[i, p], B[j, p], acc)
             C[i, j] = acc
+
+
+@njit(cache=True)
+def matmul(A, B):  # pragma: no cover - jit
+    """``A @ B`` of 2-D float64 arrays (any layout), a new array (:func:`matmul_to`)."""
+    C = np.empty((A.shape[0], B.shape[1]))
+    matmul_to(A, B, C)
     return C
 
 
 @njit(cache=True)
-def matvec(A, x):  # pragma: no cover - jit
-    """``A @ x`` (dgemv_t) for A with 4 or 2 columns (see the module docstring); other widths call BLAS."""
+def matmul_bt(A, B):  # pragma: no cover - jit
+    """``A @ B.T`` of 2-D float64 arrays (any layout), a new array (:func:`matmul_bt_to`)."""
+    C = np.empty((A.shape[0], B.shape[0]))
+    matmul_bt_to(A, B, C)
+    return C
+
+
+@njit(cache=True)
+def matvec_to(A, x, y):  # pragma: no cover - jit
+    """``y[:] = A @ x`` (dgemv_t) for A with 4 or 2 columns (see the module docstring); other widths call BLAS.
+    ``y`` overlaps neither operand."""
     n, k = A.shape
-    y = np.empty(n)
     if k == 4:
         for i in range(n):
             y[i] = ((0.0 + A[i, 0] * x[0]) + A[i, 2] * x[2]) + ((0.0 + A[i, 1] * x[1]) + A[i, 3] * x[3])
@@ -94,8 +108,44 @@ def matvec(A, x):  # pragma: no cover - jit
         for i in range(n):
             y[i] = 0.0 + fma(A[i, 0], x[0], A[i, 1] * x[1])
     else:
-        y = np.ascontiguousarray(A) @ np.ascontiguousarray(x)
+        y[:] = np.ascontiguousarray(A) @ np.ascontiguousarray(x)
+
+
+@njit(cache=True)
+def matvec(A, x):  # pragma: no cover - jit
+    """``A @ x`` (:func:`matvec_to`), a new array."""
+    y = np.empty(A.shape[0])
+    matvec_to(A, x, y)
     return y
+
+
+@njit(cache=True)
+def joseph(I_KH, P, K, R, out):  # pragma: no cover - jit
+    """``out[:] = (I_KH @ P) @ I_KH.T + (K @ R) @ K.T`` (the Joseph-form covariance of a Kalman update, n x n with
+    K n x m), product by product as :func:`matmul_to` / :func:`matmul_bt_to` and the sum entry by entry, with
+    one scratch array instead of five temporaries. ``out`` overlaps no operand."""
+    n, m = K.shape
+    T = np.empty((n, n + m))
+    for i in range(n):
+        for j in range(n):
+            acc = 0.0
+            for p in range(n):
+                acc = fma(I_KH[i, p], P[p, j], acc)
+            T[i, j] = acc
+        for j in range(m):
+            acc = 0.0
+            for p in range(m):
+                acc = fma(K[i, p], R[p, j], acc)
+            T[i, n + j] = acc
+    for i in range(n):
+        for j in range(n):
+            a = 0.0
+            for p in range(n):
+                a = fma(T[i, p], I_KH[j, p], a)
+            b = 0.0
+            for p in range(m):
+                b = fma(T[i, n + p], K[j, p], b)
+            out[i, j] = a + b
 
 
 @njit(cache=True)

@@ -33,7 +33,7 @@ from numba import njit
 from pytest_mass import interfaces
 
 from .scan_kernels import drop_stale_cache, gate_pairs, is_matching, py_hypot
-from .small_linalg import inv, matmul, matmul_bt, matvec
+from .small_linalg import inv, joseph, matmul, matmul_bt, matmul_bt_to, matmul_to, matvec, matvec_to
 
 drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")),
                  str(Path(__file__).with_name("small_linalg.py")))
@@ -52,16 +52,21 @@ def predict_all(X, P, F, Q):  # pragma: no cover - jit
     n = X.shape[0]
     Xo = np.empty((n, 4))
     Po = np.empty((n, 4, 4))
+    FP = np.empty((4, 4))
     for k in range(n):
-        Xo[k] = matvec(F, X[k])  # F @ x
-        Po[k] = matmul_bt(matmul(F, P[k]), F) + Q  # (F @ P) @ F.T + Q
+        matvec_to(F, X[k], Xo[k])  # F @ x
+        matmul_to(F, P[k], FP)
+        matmul_bt_to(FP, F, Po[k])  # (F @ P) @ F.T, then + Q
+        Po[k] += Q
     return Xo, Po
 
 
 @njit(cache=True)
 def _joseph(I_KH, P, K, R):  # pragma: no cover - jit
-    """The Joseph-form covariance ``(I_KH @ P) @ I_KH.T + (K @ R) @ K.T``."""
-    return matmul_bt(matmul(I_KH, P), I_KH) + matmul_bt(matmul(K, R), K)
+    """The Joseph-form covariance ``(I_KH @ P) @ I_KH.T + (K @ R) @ K.T`` (``small_linalg.joseph``)."""
+    out = np.empty((4, 4))
+    joseph(I_KH, P, K, R, out)
+    return out
 
 
 @njit(cache=True)

@@ -69,6 +69,21 @@ def test_matmul_is_numpy(n: int, k: int, m: int) -> None:
 
 
 @needs_modelled_blas
+@pytest.mark.parametrize("m", [2, 4])
+def test_joseph_is_numpy(m: int) -> None:
+    """The Joseph form ``(I_KH @ P) @ I_KH.T + (K @ R) @ K.T`` as the kernels wrote it with NumPy's products."""
+    rng = np.random.default_rng(40 + m)
+    I_KH, P = _entries(rng, (CASES, 4, 4)), _spd(rng, 4, CASES)
+    K, R = _entries(rng, (CASES, 4, m)), _spd(rng, m, CASES)
+    out = np.empty((4, 4))
+    bad = 0
+    for a, p, k, r in zip(I_KH, P, K, R, strict=True):
+        sl.joseph(a, p, k, r, out)
+        bad += out.tobytes() != ((a @ p) @ a.T + (k @ r) @ k.T).tobytes()
+    assert bad == 0
+
+
+@needs_modelled_blas
 @pytest.mark.parametrize(("n", "k"), [(4, 4), (2, 4), (4, 2), (2, 2)])
 def test_matvec_is_numpy(n: int, k: int) -> None:
     rng = np.random.default_rng(10 * n + k)
