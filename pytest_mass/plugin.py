@@ -17,6 +17,7 @@ listed in the terminal summary, or refused under ``--mass-strict``.
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 from pathlib import Path
@@ -145,6 +146,7 @@ def pytest_configure(config: pytest.Config) -> None:
     config.stash[_OUTER_CACHE] = _paths.set_cache_root(_cache_root(config))
     config.stash[_NAMES] = {}
     config.pluginmanager.register(_ScenarioCollectErrors(), "mass-scenario-collect-errors")
+    config.pluginmanager.register(_FrozenHeap(), "mass-frozen-heap")
     suites = startup.suite_dirs(config.getoption("mass_suite"))
     if suites:  # like naming the folders on the command line: alone, or after the paths given
         named = config.args if config.args_source == pytest.Config.ArgsSource.ARGS else []
@@ -401,6 +403,32 @@ class _ScenarioCollectErrors:
         finally:
             session.testsfailed += self.deferred
             self.deferred = 0
+
+
+class _FrozenHeap:
+    """The cycle collector's policy of a process that runs scenario items: the objects that live for the
+    whole session (imported modules, collected items, then what the first item loads: numba's kernels,
+    rerun, the profiles) are frozen (``gc.freeze``), so that the collector's full collections no longer
+    traverse them. A full collection of such a process visits ~180,000 objects and took ~0.13 s; it ran
+    every few items, and within a 100-target run once (the track samples). Objects made after a freeze
+    are collected as always; cyclic garbage that existed at a freeze is kept until the session ends."""
+
+    def __init__(self) -> None:
+        self.frozen = 0
+
+    def pytest_collection_finish(self, session: pytest.Session) -> None:
+        if any(isinstance(item, ScenarioItem) for item in session.items):
+            gc.freeze()
+            self.frozen = 1
+
+    def pytest_runtest_logfinish(self, nodeid: str, location: tuple) -> None:
+        if self.frozen == 1:  # after the first item: what running one loads lives for the session too
+            gc.freeze()
+            self.frozen = 2
+
+    def pytest_unconfigure(self, config: pytest.Config) -> None:
+        if self.frozen:
+            gc.unfreeze()
 
 
 @pytest.hookimpl(wrapper=True)

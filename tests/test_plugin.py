@@ -331,3 +331,16 @@ def test_many_files_named_on_the_command_line(project):
     files = [f"scenarios/many_{i:02d}.yaml" for i in range(40)]
     ids = _ids(project.runpytest("--collect-only", "-q", "-p", "no:cacheprovider", *files))
     assert ids == [f"{f}::many_{i:02d}[ideal-nominal]" for i, f in enumerate(files)]
+
+
+def test_session_objects_are_frozen_for_the_cycle_collector(project):
+    """A session that runs scenario items freezes its long-lived heap (plugin._FrozenHeap): after collection,
+    and again after the first item, so full collections skip the modules, items and loaded kernels."""
+    project.makeconftest(
+        "import gc\nseen = []\n"
+        "def pytest_runtest_call(item):\n    seen.append(gc.get_freeze_count())\n"
+        "def pytest_sessionfinish(session):\n"
+        "    open('freeze_counts.txt', 'w').write(' '.join(map(str, seen)))\n")
+    project.runpytest("--no-rrd").assert_outcomes(passed=2)
+    first, second = map(int, (project.path / "freeze_counts.txt").read_text().split())
+    assert 0 < first < second

@@ -191,7 +191,7 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
     sog, depth, rud_cmd, rpm_cmd, restricted = (memoryview(x) for x in (
         tr.own_sog_mps, tr.depth_m, tr.rudder_cmd_rad, tr.shaft_cmd_rpm, tr.stack_restricted_visibility))
     scans: list[RadarScan] = suite.scans
-    trk_rows: list[tuple] = []
+    trk_cols = TrackColumns()
     last_global = last_reroute = None
     # plan changes as times and waypoints, zipped into the trace at the end (no tuple per change: a stack that
     # makes a new array every step would otherwise fill the collector's young generation with them)
@@ -252,9 +252,7 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
             stack_pos[i] = tel.own_position_m
             restricted[i] = getattr(tel, "restricted_visibility", False) is True
             if tel.tracks_updated:
-                for trk in tel.tracks:
-                    trk_rows.append((t, trk.track_id, trk.position_m, trk.velocity_mps, trk.covariance, trk.confirmed,
-                                     trk.tcpa_s, trk.dcpa_m, trk.encounter))
+                trk_cols.add(t, tel.tracks)
             if tel.global_path_m is not last_global:
                 last_global = _plan_change(tel.global_path_m, t, global_t, global_wp)
             if tel.reroute_m is not last_reroute:
@@ -270,10 +268,10 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
         if isinstance(exc, RunTimeout):
             exc = RunTimeout(exc.limit_s, stack, where, t)
         observed = i + 1 if obs is not None and obs.t_s == t else i  # the steps whose observation was made
-        raise RunCrashed(suite.record(_finish(tr, i + 1, draft, scans, trk_rows, ship.record, plans), observed), t) from exc
+        raise RunCrashed(suite.record(_finish(tr, i + 1, draft, scans, trk_cols, ship.record, plans), observed), t) from exc
     finally:
         dog.cancel()
-    return suite.record(_finish(tr, n, draft, scans, trk_rows, ship.record, plans))
+    return suite.record(_finish(tr, n, draft, scans, trk_cols, ship.record, plans))
 
 
 class _Observed(NamedTuple):
@@ -371,7 +369,7 @@ def _context(scenario: Scenario, draft: float, occupancy: OccupancyGrid, radar_p
         radar_max_range_m=radar_profile.max_range_m, seed=seed)
 
 
-def _finish(tr: Trace, n: int, draft: float, scans: list[RadarScan], trk_rows: list[tuple], own: np.ndarray,
+def _finish(tr: Trace, n: int, draft: float, scans: list[RadarScan], tracks: TrackColumns, own: np.ndarray,
             plans: tuple[list, list, list, list]) -> Trace:
     """Cut the trace to the ``n`` steps that ran, fill in the own ship's recorded columns (``own``: the
     S175's record, at least ``n`` rows) and add the plans (times and waypoints of the global paths, then
@@ -387,7 +385,7 @@ def _finish(tr: Trace, n: int, draft: float, scans: list[RadarScan], trk_rows: l
     tr.ukc_m[:] = tr.depth_m - draft
     tr = tr.cut(n)
     _add_detections(tr, scans)
-    _add_tracks(tr, trk_rows)
+    tracks.add_to(tr)
     return tr
 
 
@@ -405,17 +403,41 @@ def _add_detections(tr: Trace, scans: list[RadarScan]) -> None:
     tr.det_truth_index = np.concatenate([s.truth_index for s in scans]).astype(np.int64)
 
 
-def _add_tracks(tr: Trace, rows: list[tuple]) -> None:
-    """Track samples (t, id, position, velocity, covariance, confirmed, tcpa, dcpa, encounter) as arrays."""
-    if not rows:
-        return
-    t, tid, pos, vel, cov, conf, tcpa, dcpa, enc = zip(*rows, strict=True)
-    tr.trk_t_s = np.array(t, float)
-    tr.trk_id = np.array(tid, np.int64)
-    tr.trk_position_m = np.array(pos, float).reshape(-1, 2)
-    tr.trk_velocity_mps = np.array(vel, float).reshape(-1, 2)
-    tr.trk_covariance = np.array(cov, float).reshape(-1, 4, 4)
-    tr.trk_confirmed = np.array(conf, bool)
-    tr.trk_tcpa_s = np.array(tcpa, float)
-    tr.trk_dcpa_m = np.array(dcpa, float)
-    tr.trk_encounter = np.array(enc, dtype=str)
+class TrackColumns:
+    """The stack's track samples of a run (t, id, position, velocity, covariance, confirmed, TCPA, DCPA,
+    encounter), one list per field: floats, ints, bools, strings and arrays are not tracked by the cycle
+    collector, a tuple per sample is (25,000 of them in a 100-target run made a full collection there
+    cost ~0.1 s)."""
+
+    def __init__(self) -> None:
+        self.cols: tuple[list, ...] = tuple([] for _ in range(9))
+        self._add = tuple(c.append for c in self.cols)
+
+    def add(self, t_s: float, tracks: Any) -> None:
+        """The samples of one telemetry's tracks at ``t_s``."""
+        a_t, a_id, a_pos, a_vel, a_cov, a_conf, a_tcpa, a_dcpa, a_enc = self._add
+        for trk in tracks:
+            a_t(t_s)
+            a_id(trk.track_id)
+            a_pos(trk.position_m)
+            a_vel(trk.velocity_mps)
+            a_cov(trk.covariance)
+            a_conf(trk.confirmed)
+            a_tcpa(trk.tcpa_s)
+            a_dcpa(trk.dcpa_m)
+            a_enc(trk.encounter)
+
+    def add_to(self, tr: Trace) -> None:
+        """The samples as the trace's track arrays (nothing when there are none)."""
+        t, tid, pos, vel, cov, conf, tcpa, dcpa, enc = self.cols
+        if not t:
+            return
+        tr.trk_t_s = np.array(t, float)
+        tr.trk_id = np.array(tid, np.int64)
+        tr.trk_position_m = np.array(pos, float).reshape(-1, 2)
+        tr.trk_velocity_mps = np.array(vel, float).reshape(-1, 2)
+        tr.trk_covariance = np.array(cov, float).reshape(-1, 4, 4)
+        tr.trk_confirmed = np.array(conf, bool)
+        tr.trk_tcpa_s = np.array(tcpa, float)
+        tr.trk_dcpa_m = np.array(dcpa, float)
+        tr.trk_encounter = np.array(enc, dtype=str)
