@@ -404,3 +404,18 @@ def test_fused_scan_in_a_closed_loop_run_is_the_former_one(monkeypatch):
     for f in ("det_t_s", "det_position_m", "det_range_m", "det_bearing_rad", "det_snr_db", "det_truth_index",
               "own_position_m"):
         assert _same(getattr(a, f), getattr(b, f)), f
+
+
+def test_compiled_wrap_of_an_array_is_numpys() -> None:
+    """The scan's kernels wrap the aspects and bearings with ``interfaces.wrap_angle`` compiled (``_wrap``) on
+    arrays: bit for bit NumPy's array form on 1M angles, with tiny negatives, +-pi, multiples of 2 pi, infinities."""
+    from pytest_mass.sensors.radar_scan_kernels import _wrap
+
+    g = np.random.default_rng(0)
+    x = np.concatenate([g.normal(0, 5, 400_000), g.uniform(-1e-15, 1e-15, 100_000),
+                        np.pi + g.uniform(-1e-14, 1e-14, 100_000), -np.pi + g.uniform(-1e-14, 1e-14, 100_000),
+                        g.integers(-20, 20, 300_000) * 2 * np.pi + g.uniform(-1e-13, 1e-13, 300_000),
+                        np.array([0.0, -0.0, np.pi, -np.pi, 2 * np.pi, -2 * np.pi, 1e300, -1e300, np.inf, np.nan])])
+    with np.errstate(invalid="ignore"):
+        for start in (-math.pi, 0.0):
+            assert _wrap(x, start).tobytes() == wrap_angle(x, start).tobytes()

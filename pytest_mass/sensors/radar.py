@@ -362,7 +362,6 @@ class Radar:
         clutter = self.clutter is not None
         aspect, base, expo, ip = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range,
                                             self._interference, clutter)
-        aspect = wrap_angle(aspect)
         sin_asp, cos_asp, pw = np.sin(aspect), np.cos(aspect), np.power(base, expo)
         swerling = p.detection_model == "swerling1"
         fluct = rng.exponential(size=idx.size) if swerling else _EMPTY  # Swerling I: this scan's own SNR
@@ -382,9 +381,8 @@ class Radar:
             b_true = deck_bearing_rad(b_true, roll)
         meas, bw = measure_end(ids, prep, cen, rows, b_true, tv, vown, e.range_bias_m, p.range_quantised,
                                p.range_resolution_m, e.bearing_bias_rad, e.gyro_rad, self._vu, e.cell_var_m2,
-                               self._range_bias_var, e.bias_var_b, clutter_b)
-        bw = wrap_angle(bw)  # the detections' bearings, then the clutter plots'
-        cb = heading + bw[:ids.size]
+                               self._range_bias_var, e.bias_var_b, clutter_b, float(heading))
+        cb = meas[6]  # heading + the detections' wrapped bearings (bw: theirs, then the clutter plots')
         s_r, s_b, s_v = self._clutter_plot_sigmas() if n_c else (0.0, 0.0, 0.0)
         cols, vel, pos, idx_o, positive = finish(
             float(t_s), ids, meas, bw, prep[1], np.sin(cb), np.cos(cb), own, self._hist_t, self._hist_p,

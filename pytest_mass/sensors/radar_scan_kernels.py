@@ -32,6 +32,7 @@ import math
 import numpy as np
 from numba import njit
 
+from pytest_mass.interfaces import wrap_angle
 from pytest_mass.sensors import radar_kernels as _radar_kernels_module
 from pytest_mass.sensors.radar_kernels import (
     _maximum,
@@ -42,8 +43,9 @@ from pytest_mass.sensors.radar_kernels import (
 )
 from pytest_mass.world.numba_cache import drop_stale_kernel_cache
 
-# the kernels below compile radar_kernels' functions into themselves (see numba_cache)
-drop_stale_kernel_cache(__file__, _radar_kernels_module.__file__)
+# the kernels below compile radar_kernels' functions and interfaces.wrap_angle into themselves (see numba_cache)
+drop_stale_kernel_cache(__file__, _radar_kernels_module.__file__, wrap_angle.__code__.co_filename)
+_wrap = njit(wrap_angle)  # the project's one angle-wrap helper, compiled: on an array, the array form
 
 
 @njit(cache=True)
@@ -90,7 +92,7 @@ def candidates(own, tp, th, sin_a, cos_a, lengths, beams, min_r, max_r, occlude,
 
 @njit(cache=True)
 def snr_inputs(brg, cand, clutter_range_m, interference, clutter):
-    """The aspect before wrapping, brg + pi - heading, the interference in
+    """The aspect brg + pi - heading, wrapped (``interfaces.wrap_angle`` of the array), the interference in
     the candidate's cell (``np.interp`` over the clutter table; the range itself without clutter) and the
     bases and exponents of the one power call: D_kt^1.5, R^4, 10^(A_w / 10), in that order."""
     n = cand.shape[1]
@@ -106,7 +108,7 @@ def snr_inputs(brg, cand, clutter_range_m, interference, clutter):
         base[2 * n + i] = 10.0
         expo[2 * n + i] = cand[7, i]
     ip = np.interp(cand[0], clutter_range_m, interference) if clutter else cand[0].copy()
-    return aspect, base, expo, ip
+    return _wrap(aspect, -np.pi), base, expo, ip
 
 
 @njit(cache=True)
@@ -195,12 +197,13 @@ def measure_front(det, idx, cand, snr, aspect, sin_a, cos_a, sin_h, cos_h, noise
 
 @njit(cache=True)
 def measure_end(ids, prep, cen, rows, b_true, tv, vown, range_bias, quantised, cell, bearing_bias, gyro, vu,
-                cell_var, range_bias_var, bias_var_b, clutter_b):
-    """``radar_kernels.measure_final``: rows (6, D) measured range, bearing (unwrapped), aliased range rate,
-    stated range and bearing sigmas, random position sigma; and the bearings to wrap, the detections'
-    followed by the clutter plots' (D + n,)."""
+                cell_var, range_bias_var, bias_var_b, clutter_b, heading):
+    """``radar_kernels.measure_final``: rows (7, D) measured range, bearing (unwrapped), aliased range rate,
+    stated range and bearing sigmas, random position sigma, and ``heading`` + the wrapped bearing (the compass
+    bearing whose sine and cosine follow); and the wrapped bearings (``interfaces.wrap_angle`` of the array),
+    the detections' followed by the clutter plots' (D + n,)."""
     d = ids.size
-    out = np.empty((6, d))
+    out = np.empty((7, d))
     bw = np.empty(d + clutter_b.size)
     for i in range(clutter_b.size):
         bw[d + i] = clutter_b[i]
@@ -228,6 +231,9 @@ def measure_end(ids, prep, cen, rows, b_true, tv, vown, range_bias, quantised, c
         rs = r * sbm
         out[5, m] = np.sqrt((srm * srm + grm * grm + cell_var + rs * rs + gxm * gxm) / 2.0)
         bw[m] = b_m
+    bw = _wrap(bw, -np.pi)
+    for m in range(d):
+        out[6, m] = heading + bw[m]
     return out, bw
 
 
