@@ -95,3 +95,49 @@ def test_from_mapping_and_errors():
         OwnSensorConfig.from_mapping({"gnss_period_s": 0})
     assert OwnSensorConfig.from_mapping({"gnss_sigma_m": 3}).gnss_sigma_m == 3.0
     assert OwnSensorConfig.from_mapping(None) == OwnSensorConfig()
+
+
+class _FormerOwnShipSensors(OwnShipSensors):
+    """The own-ship sensors before issue 19's session 7: each block of noise rows also kept as tuples of floats."""
+
+    def _refill(self) -> None:
+        self._reads0 += len(self._noise)
+        block = self.rng.standard_normal((self._BLOCK, 9)) * self._scale
+        self._noise_array = block
+        self._noise = list(zip(*block.T.tolist(), strict=True))
+        self._k = 0
+
+    def read_floats(self, t_s, east_m, north_m, heading_rad, sog_mps, cog_rad, yaw_rate_rps, speed_mps, rudder_rad,
+                    shaft_rpm):
+        from pytest_mass.interfaces import OwnShipReading, wrap_angle
+
+        k = self._k
+        try:
+            z = self._noise[k]
+        except IndexError:
+            self._refill()
+            k = 0
+            z = self._noise[0]
+        self._k = k + 1
+        if t_s >= self._fix_due_s:
+            self._fix(t_s, east_m, north_m, sog_mps, cog_rad, z)
+        _, _, _, _, z_gyro, z_rate, z_log, z_rudder, z_rpm = z
+        return OwnShipReading(t_s, self._fix_pos.copy(), self._fix_sog, self._fix_cog,
+                              wrap_angle(heading_rad + z_gyro, 0.0), yaw_rate_rps + z_rate, speed_mps + z_log,
+                              rudder_rad + z_rudder, shaft_rpm + z_rpm)
+
+
+def test_reads_are_the_former_tuple_blocks_reads() -> None:
+    """The reads take their noise row from the block array (a list per read, no block of tuples): the same readings
+    and fixes as the former form, over three blocks (the refills at 4096 and 8192 reads)."""
+    cfg = OwnSensorConfig()
+    new, old = OwnShipSensors(cfg, np.random.default_rng(5)), _FormerOwnShipSensors(cfg, np.random.default_rng(5))
+    old._noise = []
+    g = np.random.default_rng(1)
+    for i in range(9000):
+        x = (i * 0.1, *g.normal(0.0, 100.0, 2).tolist(), *g.uniform(0.0, 6.3, 1).tolist(),
+             *g.uniform(0.0, 10.0, 2).tolist(), *g.normal(0.0, 0.01, 1).tolist(), 8.0, 0.01, 60.0)
+        a, b = new.read_floats(*x), old.read_floats(*x)
+        assert repr(a) == repr(b) and a.position_m.tobytes() == b.position_m.tobytes()
+    assert new.fixes == old.fixes and len(new.fixes) > 100
+    assert np.array_equal(new.noise_block, old.noise_block)

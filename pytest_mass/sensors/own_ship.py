@@ -88,8 +88,7 @@ class OwnShipSensors:
         self._rudder = math.radians(c.rudder_sigma_deg)
         self._scale = np.array([c.gnss_sigma_m, c.gnss_sigma_m, c.sog_sigma_mps, 1.0, self._gyro, self._rate,
                                 c.log_sigma_mps, self._rudder, c.shaft_rpm_sigma])
-        self._noise: list[tuple[float, ...]] = []  # a block of scaled normal rows, as floats (cheap to index)
-        self._noise_array = np.zeros((0, 9))
+        self._noise_array = np.zeros((0, 9))  # a block of scaled normal rows
         self._k = 0
         self._reads0 = 0  # reads before the current block
         self._next_fix_s = -math.inf
@@ -127,12 +126,10 @@ class OwnShipSensors:
 
     def _refill(self) -> None:
         # sigma * z, as the per-read products were (a product of two floats is the same either way round)
-        self._reads0 += len(self._noise)
-        # rows as tuples of floats: the collector untracks them at once, where lists of a long-lived block
-        # would be promoted to its oldest generation and bring on full collections of the whole heap
-        block = self.rng.standard_normal((self._BLOCK, 9)) * self._scale
-        self._noise_array = block  # the same rows as an array, for the runner's quiet-step kernel (loop/quiet.py)
-        self._noise = list(zip(*block.T.tolist(), strict=True))
+        self._reads0 += len(self._noise_array)
+        # an array (the runner's quiet-step kernel reads most rows, loop/quiet.py); a read takes its row as a list of
+        # floats (a short-lived list: no block of long-lived objects for the collector)
+        self._noise_array = self.rng.standard_normal((self._BLOCK, 9)) * self._scale
         self._k = 0
 
     def read(self, t_s: float, position_m, heading_rad: float, sog_mps: float, cog_rad: float,
@@ -147,12 +144,12 @@ class OwnShipSensors:
                     shaft_rpm: float) -> OwnShipReading:
         """:meth:`read` of Python floats (the sensor suite's per-step call: no conversions)."""
         k = self._k
-        try:
-            z = self._noise[k]
-        except IndexError:  # the block is used up (or none drawn yet)
+        block = self._noise_array
+        if k >= len(block):  # the block is used up (or none drawn yet)
             self._refill()
             k = 0
-            z = self._noise[0]
+            block = self._noise_array
+        z = block[k].tolist()
         self._k = k + 1
         if t_s >= self._fix_due_s:
             self._fix(t_s, east_m, north_m, sog_mps, cog_rad, z)
@@ -162,7 +159,7 @@ class OwnShipSensors:
                               rudder_rad + z_rudder, shaft_rpm + z_rpm)
 
     def _fix(self, t_s: float, east_m: float, north_m: float, sog_mps: float, cog_rad: float,
-             z: tuple[float, ...]) -> None:
+             z: list[float]) -> None:
         """A new GNSS fix (position, SOG, COG) from the true values and this read's noise row ``z``."""
         c = self.config
         self._next_fix_s = (t_s if self._next_fix_s == -math.inf else self._next_fix_s) + c.gnss_period_s
