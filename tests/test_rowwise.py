@@ -34,6 +34,11 @@ def test_masks_and_extrema_are_numpys(k: int) -> None:
         assert rowwise.column_max(v).tobytes() == v.max(axis=0).tobytes()
 
 
+def test_row_norm_over_the_last_axis_of_stacks() -> None:
+    v = np.random.default_rng(7).standard_normal((5, 300, 2)) * 1e3
+    assert rowwise.row_norm(v).tobytes() == np.linalg.norm(v, axis=2).tobytes()
+
+
 def test_wrong_shapes_are_refused() -> None:
     with pytest.raises(ValueError, match=r"\(N, k\)"):
         rowwise.row_norm(np.zeros(3))

@@ -34,6 +34,7 @@ from pytest_mass.judge.colreg_roles import (
     classify_role,
     find_episodes,
     relative_geometry,
+    velocity_mps,
 )
 
 if TYPE_CHECKING:
@@ -458,12 +459,14 @@ def evaluate_target(
     restricted_visibility: bool = False,
     narrow_channel: bool | np.ndarray = False,
     target: int = 0,
+    own_velocity_mps: np.ndarray | None = None,
 ) -> ColregResult:
     """COLREG verdict for one target: arrays (N,) or (N, 2), true geometry, compass headings (rad).
 
     Every encounter of the target is judged; the one with the lowest overall score is reported.
     ``narrow_channel``: one flag or one per sample (N,); an encounter whose CPA lies in a narrow
-    channel is judged by Rule 9 (:func:`_rule9`).
+    channel is judged by Rule 9 (:func:`_rule9`). ``own_velocity_mps``: ``velocity_mps`` of the own heading
+    and speed (N, 2), when the caller judges several targets against the same own track.
     """
     t = np.asarray(t_s, dtype=float)
     own_pos, tgt_pos = np.asarray(own_position_m, dtype=float), np.asarray(target_position_m, dtype=float)
@@ -476,7 +479,7 @@ def evaluate_target(
         raise ValueError("colreg: t (N,), headings/speeds (N,) and positions (N, 2) must agree in N")
     narrow = np.broadcast_to(np.asarray(narrow_channel, dtype=bool), t.shape)
     not_judged = CHANNEL_NOT_JUDGED if narrow.any() else ()
-    geom = relative_geometry(own_pos, hdg, sog, tgt_pos, tgt_hdg, tgt_sog)
+    geom = relative_geometry(own_pos, hdg, sog, tgt_pos, tgt_hdg, tgt_sog, own_velocity_mps)
     episodes = find_episodes(geom, sog, tgt_sog)
     if not episodes:
         why = (
@@ -562,6 +565,8 @@ def evaluate_colreg(
 ) -> tuple[ColregResult, ...]:
     """COLREG verdicts for all K targets: target arrays (K, N, 2), (K, N), (K, N); lengths (K,)."""
     lengths = np.asarray(target_length_m, dtype=float).reshape(-1)
+    hdg, sog = np.asarray(own_heading_rad, dtype=float), np.asarray(own_sog_mps, dtype=float)
+    own_v = velocity_mps(hdg, sog) if hdg.shape == sog.shape else None  # (else evaluate_target says what is wrong)
     return tuple(
         evaluate_target(
             t_s,
@@ -576,6 +581,7 @@ def evaluate_colreg(
             restricted_visibility=restricted_visibility,
             narrow_channel=narrow_channel,
             target=k,
+            own_velocity_mps=own_v,
         )
         for k in range(len(target_position_m))
     )

@@ -97,14 +97,18 @@ def relative_geometry(
     tgt_pos_m: np.ndarray,
     tgt_hdg_rad: np.ndarray,
     tgt_sog_mps: np.ndarray,
+    own_velocity_mps: np.ndarray | None = None,
 ) -> Geometry:
-    """Range, both relative bearings and the straight-line CPA prediction at every sample."""
+    """Range, both relative bearings and the straight-line CPA prediction at every sample
+    (``own_velocity_mps``: :func:`velocity_mps` of the own heading and speed, if the caller has it)."""
     d = tgt_pos_m - own_pos_m
     range_m = np.hypot(d[:, 0], d[:, 1])
     bearing = np.arctan2(d[:, 0], d[:, 1])
     beta = wrap_angle(bearing - own_hdg_rad)
     alpha = wrap_angle(bearing + math.pi - tgt_hdg_rad)
-    dv = velocity_mps(tgt_hdg_rad, tgt_sog_mps) - velocity_mps(own_hdg_rad, own_sog_mps)
+    if own_velocity_mps is None:
+        own_velocity_mps = velocity_mps(own_hdg_rad, own_sog_mps)
+    dv = velocity_mps(tgt_hdg_rad, tgt_sog_mps) - own_velocity_mps
     dv2 = np.einsum("ij,ij->i", dv, dv)
     moving = dv2 > 1e-12
     t_cpa = np.where(moving, -np.einsum("ij,ij->i", d, dv) / np.where(moving, dv2, 1.0), 0.0)

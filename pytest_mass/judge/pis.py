@@ -162,7 +162,7 @@ def _track_rmse(trace: Trace) -> dict[str, float]:
     ts = trace.trk_t_s[conf]
     idx = np.clip(np.searchsorted(trace.t_s, ts - 1e-9), 0, trace.n_steps - 1)
     truth = trace.target_position_m[:, idx, :]  # (K, m, 2)
-    err = np.linalg.norm(truth - trace.trk_position_m[conf][None], axis=2)  # (K, m)
+    err = row_norm(truth - trace.trk_position_m[conf][None])  # (K, m)
     k = np.argmin(err, axis=0)
     cols = np.arange(ts.size)
     e_pos = err[k, cols]
