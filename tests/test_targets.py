@@ -137,3 +137,24 @@ def test_small_craft_scenario_uses_a_small_hull():
     res = run(sc)
     assert res.trace.target_length_m.tolist() == [length]
     assert res.passed, res.verdicts
+
+
+def test_single_leg_trajectory_is_the_general_form_bit_for_bit() -> None:
+    """``trajectory`` of a target without waypoints skips the leg lookup; the values are the general form's."""
+    import math
+
+    import numpy as np
+
+    from pytest_mass.world.targets import ScriptedTarget
+
+    rng = np.random.default_rng(3)
+    t = np.arange(3000) * 0.1
+    for _ in range(50):
+        tg = ScriptedTarget("T", rng.uniform(-1e4, 1e4, 2), rng.uniform(0, 2 * math.pi), rng.uniform(0, 12),
+                            waypoints_m=None, length_m=100.0, beam_m=20.0)
+        s = tg.speed_mps * t
+        idx = np.zeros(t.shape, np.int64)  # the general form, on its only leg
+        want = (tg._pts[idx] + (s - tg._seg_start_s[idx])[:, None] * tg._seg_dir[idx], tg._seg_course[idx].copy(),
+                np.full(t.shape, tg.speed_mps))
+        for got, exp in zip(tg.trajectory(t), want, strict=True):
+            assert got.dtype == exp.dtype and got.shape == exp.shape and got.tobytes() == exp.tobytes()

@@ -77,6 +77,10 @@ class ScriptedTarget:
         """Vectorised: position (N, 2) [east, north], heading_rad (N,), speed_mps (N,) at times t."""
         t = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
         s = self.speed_mps * t
+        if len(self._seg_start_s) == 1:  # one leg (no waypoints): the same arithmetic without the gathers
+            along = s - self._seg_start_s[0]
+            pos = self._pts[0] + along[:, None] * self._seg_dir[0]
+            return pos, np.full(t.shape, self._seg_course[0]), np.full(t.shape, self.speed_mps)
         idx = np.searchsorted(self._seg_start_s, s, side="right") - 1
         idx = np.clip(idx, 0, len(self._seg_start_s) - 1)
         along = s - self._seg_start_s[idx]
