@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import gc
 import io
 import os
 import platform
@@ -53,6 +54,7 @@ def bench_single(repeats: int = 3, profile: bool = False) -> dict[str, float]:
     sc = pytest_mass.load_scenario(REPO / "scenarios" / "imazu" / f"{CASE}.yaml")
     t0 = time.perf_counter()
     pytest_mass.run(sc)  # warm-up: JIT kernels, profile and port caches
+    gc.freeze()  # what lives for the session stays out of full collections, as the plugin does (plugin._FrozenHeap)
     warm_s = time.perf_counter() - t0
     out: dict[str, float] = {"warmup_s": warm_s}
     with tempfile.TemporaryDirectory() as tmp:

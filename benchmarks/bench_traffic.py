@@ -27,6 +27,7 @@ number of targets within radar range, and the cost per target in range.
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import os
 import sys
@@ -94,6 +95,7 @@ def bench(n_targets: int, repeats: int = 2) -> dict[str, float]:
     weather, radar = bind_profiles(sc, None, None)
     seed = item_seed(sc.seed, sc, weather, radar)
     simulate(sc, weather, radar, seed, BaselineStack())  # warm-up (numba, profiles, port)
+    gc.freeze()  # what lives for the session stays out of full collections, as the plugin does (plugin._FrozenHeap)
     timers = MethodTimer(time.process_time)
     from pytest_mass_baseline.visibility import VisibilityEstimator
 
