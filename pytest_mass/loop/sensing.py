@@ -241,16 +241,15 @@ class SensorSuite:
             gnss[:rows] = fix[np.maximum(np.searchsorted(at, np.arange(rows), side="right") - 1, 0)]
         gnss[rows:] = 0.0
         n_end = float(tr.t_s[-1]) if tr.n_steps else 0.0
-        labels = [x.target_index for x in self.ais_rows if x.report.t_rx_s <= n_end + 1e-9]
-        rows = [x.report for x in self.ais_rows if x.report.t_rx_s <= n_end + 1e-9]
-        if rows:
-            tr.ais_t_tx_s = np.array([x.t_tx_s for x in rows], float)
-            tr.ais_t_rx_s = np.array([x.t_rx_s for x in rows], float)
-            tr.ais_target_index = np.array(labels, np.int64)
-            tr.ais_mmsi = np.array([x.mmsi for x in rows], np.int64)
-            tr.ais_position_m = np.array([(x.east_m, x.north_m) for x in rows], float).reshape(-1, 2)
-            tr.ais_sog_kn = np.array([x.sog_kn for x in rows], float)
-            tr.ais_cog_deg = np.array([x.cog_deg for x in rows], float)
+        end = n_end + 1e-9
+        rows = [(x.report, x.target_index) for x in self.ais_rows if x.report.t_rx_s <= end]
+        if rows:  # one pass over the reports: their floats as rows, their integers as rows
+            f = np.array([(x.t_tx_s, x.t_rx_s, x.east_m, x.north_m, x.sog_kn, x.cog_deg) for x, _ in rows], float).T
+            ints = np.array([(j, x.mmsi) for x, j in rows], np.int64).T
+            tr.ais_t_tx_s, tr.ais_t_rx_s = f[0].copy(), f[1].copy()
+            tr.ais_target_index, tr.ais_mmsi = ints[0].copy(), ints[1].copy()
+            tr.ais_position_m = f[2:4].T.copy()
+            tr.ais_sog_kn, tr.ais_cog_deg = f[4].copy(), f[5].copy()
         srows = [x for x in self.sight_rows if x[0] <= n_end + 1e-9]
         if srows:
             t, k, b, rng, e, n = (np.array(c) for c in zip(*srows, strict=True))
