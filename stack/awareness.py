@@ -232,31 +232,35 @@ class Awareness:
         ``tcpa_now_s`` (default: the route velocity). ``states``: the tracks' :func:`stack_states`, if known.
         """
         cfg = self.config
-        seen: set[int] = set()
         tracks = list(tracks)
         geo, sigma = self._geometry(tracks, own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps,
                                     states)
+        seen = {trk.track_id for trk in tracks}
+        state, get = self.state, self.state.get
+        k_sigma, min_hits, max_range, t_max, d_safe = cfg.k_sigma, cfg.min_hits, cfg.max_range_m, cfg.t_max_s, \
+            cfg.d_safe_m
+        t_urgent, d_release = cfg.t_urgent_s, cfg.d_release_m
         for trk, (tcpa, dcpa, rng, rdot, beta, tcpa_now, dcpa_now, d_eff, _), c, sig in zip(tracks, *geo, sigma,
                                                                                         strict=True):
             tid = trk.track_id
-            seen.add(tid)
-            a = self.state.get(tid)
+            a = get(tid)
             if a is None:
                 a = TrackAssessment(tid, tcpa, dcpa, sig, rng, rdot, "none", False)
-                self.state[tid] = a
+                state[tid] = a
             a.tcpa_s, a.dcpa_m, a.dcpa_sigma_m, a.range_m, a.range_rate_mps = tcpa, dcpa, sig, rng, rdot
-            a.min_range_m = min(a.min_range_m, rng)
+            if rng < a.min_range_m:  # min(a.min_range_m, rng)
+                a.min_range_m = rng
             a.beta_rad = beta
             a.tcpa_now_s, a.dcpa_now_m = tcpa_now, dcpa_now
-            geometry = GEOMETRIES[c]
-            upper = d_eff + cfg.k_sigma * sig
-            lower = d_eff - cfg.k_sigma * sig
+            upper = d_eff + k_sigma * sig
+            lower = d_eff - k_sigma * sig
             if not a.active:
-                mature = getattr(trk, "hits", cfg.min_hits) >= cfg.min_hits
-                arm = mature and rng < cfg.max_range_m and 0.0 < tcpa < cfg.t_max_s and (
-                    upper < cfg.d_safe_m or (tcpa < cfg.t_urgent_s and lower < cfg.d_safe_m))
+                mature = getattr(trk, "hits", min_hits) >= min_hits
+                arm = mature and rng < max_range and 0.0 < tcpa < t_max and (
+                    upper < d_safe or (tcpa < t_urgent and lower < d_safe))
                 a.on_count = a.on_count + 1 if arm else 0
-                a.encounter = geometry if (tcpa > 0.0 and lower < cfg.d_release_m) else "none"
+                geometry = GEOMETRIES[c]
+                a.encounter = geometry if (tcpa > 0.0 and lower < d_release) else "none"
                 if a.on_count >= cfg.k_on:
                     a.active = True
                     a.encounter = geometry
@@ -267,21 +271,22 @@ class Awareness:
             else:
                 pending = a.forbid_side != 0 and abs(a.beta_rad) < math.pi / 2 and a.tcpa_now_s > 0.0
                 passed = tcpa < 0.0 and rdot > 0.0 and not pending
-                clear = lower > cfg.d_release_m and not pending
+                clear = lower > d_release and not pending
                 a.off_count = a.off_count + 1 if (passed or clear) else 0
                 if a.off_count >= cfg.k_off:
                     a.active = False
                     a.on_count = 0
                     a.encounter = "none"
-        for tid in list(self.state):
-            if tid not in seen:
-                a = self.state[tid]
+        out: dict[int, TrackAssessment] = {}  # the seen ones, in the state's order
+        for tid, a in list(state.items()):
+            if tid in seen:
+                a.missing_scans = 0
+                out[tid] = a
+            else:
                 a.missing_scans += 1
                 if a.missing_scans > cfg.keep_missing_scans or not a.active:
-                    del self.state[tid]
-            else:
-                self.state[tid].missing_scans = 0
-        return {tid: a for tid, a in self.state.items() if tid in seen}
+                    del state[tid]
+        return out
 
     @staticmethod
     def _geometry(tracks: list, own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float],
