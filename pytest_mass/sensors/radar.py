@@ -352,17 +352,18 @@ class Radar:
         # 2. candidates within range whose ray crosses no other hull, then land (clutter spikes are not
         # ray-marched: they lie near the own ship)
         los = self._los
-        idx, rel, rng_true, uc, cand = candidates(own, tp, th, s_a, c_a, tl, tb, self._min_r, self._max_r, k > 1,
-                                                  self._gamma, DKT_COEFF, los is None)
+        idx, aux, cand = candidates(own, tp, th, s_a, c_a, tl, tb, self._min_r, self._max_r, k > 1, self._gamma,
+                                    DKT_COEFF, los is None)
+        uc = aux[3 * k:].reshape(n_c, 2)  # (rel (k, 2), rng_true (k,), uc (n, 2))
         if los is not None:
             if idx.size:
                 idx = idx[np.asarray(los(own, tp[idx]), bool).reshape(-1)]
-            cand = gather(idx, rng_true, rel, th, tl, tb, self._gamma, DKT_COEFF)
+            cand = gather(idx, aux[2 * k:3 * k], aux[:2 * k].reshape(k, 2), th, tl, tb, self._gamma, DKT_COEFF)
         # 3. SNR (against noise plus mean clutter in the cell when clutter is modelled)
         clutter = self.clutter is not None
-        aspect, base, expo, ip = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range,
-                                            self._interference, clutter)
-        sin_asp, cos_asp, pw = np.sin(aspect), np.cos(aspect), np.power(base, expo)
+        ai, bx = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range, self._interference, clutter)
+        aspect, ip = ai[0], ai[1]
+        sin_asp, cos_asp, pw = np.sin(aspect), np.cos(aspect), np.power(bx[0], bx[1])
         swerling = p.detection_model == "swerling1"
         fluct = rng.exponential(size=idx.size) if swerling else _EMPTY  # Swerling I: this scan's own SNR
         noise = rng.standard_normal((3, idx.size))  # drawn for every candidate: streams pair across weathers
@@ -371,7 +372,7 @@ class Radar:
         # 4. detection, 5. measurement
         det = self._detect(snr, nonc) if p.detection_enabled and idx.size else np.ones(idx.size, np.bool_)
         z = rng.standard_normal(n_c) if n_c else _EMPTY
-        prep, ids, cen, rows = measure_front(det, idx, cand, snr, aspect, sin_asp, cos_asp, s_a, c_a, noise,
+        prep, ids, cen = measure_front(det, idx, cand, snr, aspect, sin_asp, cos_asp, s_a, c_a, noise,
                                              e.glint, tp, own, self._n, self._coherent, 2.0 * p.bandwidth_hz,
                                              self._beamwidth_rad, self._wavelength_m, 2.0 * p.dwell_s,
                                              p.glint_along_fraction, p.glint_across_fraction,
@@ -379,7 +380,7 @@ class Radar:
         b_true = np.arctan2(cen[:, 0], cen[:, 1]) - heading
         if roll and not p.antenna_roll_stabilised:
             b_true = deck_bearing_rad(b_true, roll)
-        meas, bw = measure_end(ids, prep, cen, rows, b_true, tv, vown, e.range_bias_m, p.range_quantised,
+        meas, bw = measure_end(ids, prep, cen, b_true, tv, vown, e.range_bias_m, p.range_quantised,
                                p.range_resolution_m, e.bearing_bias_rad, e.gyro_rad, self._vu, e.cell_var_m2,
                                self._range_bias_var, e.bias_var_b, clutter_b, float(heading))
         cb = meas[6]  # heading + the detections' wrapped bearings (bw: theirs, then the clutter plots')

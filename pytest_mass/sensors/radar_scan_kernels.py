@@ -69,36 +69,39 @@ def clutter_angles(u, n, cdf, range_m, resolution_m, th, heading):
 
 @njit(cache=True)
 def candidates(own, tp, th, sin_a, cos_a, lengths, beams, min_r, max_r, occlude, gamma, dkt_coeff, with_cand):
-    """The targets relative to the own ship and their range (``rel``, ``rng_true``), the indices of those
-    within [min_r, max_r] whose ray crosses no other hull (``radar_kernels.visible_targets``), the clutter
-    plots' unit vectors from the angles' sines and cosines past the k headings (``uc``, (n, 2)), and, when
+    """The indices of the targets within [min_r, max_r] whose ray crosses no other hull
+    (``radar_kernels.visible_targets``); one array of the targets relative to the own ship (``rel``, (k, 2)),
+    their range (``rng_true``, (k,)) and the clutter plots' unit vectors from the angles' sines and cosines past the
+    k headings (``uc``, (n, 2)), in that order (each kernel output costs its own unpickling); and, when
     ``with_cand`` (no land to test), the gathered candidates (``radar_kernels.gather``)."""
     k = tp.shape[0]
-    rel = np.empty((k, 2))
-    rng_true = np.empty(k)
+    n_c = sin_a.size - k
+    aux = np.empty(3 * k + 2 * n_c)  # one array out: rel (k, 2), rng_true (k,), uc (n, 2)
+    rel = aux[:2 * k].reshape((k, 2))
+    rng_true = aux[2 * k:3 * k]
+    uc = aux[3 * k:].reshape((n_c, 2))
     for j in range(k):
         rel[j, 0] = tp[j, 0] - own[0]
         rel[j, 1] = tp[j, 1] - own[1]
         rng_true[j] = math.hypot(rel[j, 0], rel[j, 1])
     idx = visible_targets(own, tp, rel, rng_true, sin_a, cos_a, lengths, beams, min_r, max_r, occlude)
-    n_c = sin_a.size - k
-    uc = np.empty((n_c, 2))
     for i in range(n_c):
         uc[i, 0] = sin_a[k + i]
         uc[i, 1] = cos_a[k + i]
     cand = gather(idx if with_cand else idx[:0], rng_true, rel, th, lengths, beams, gamma, dkt_coeff)
-    return idx, rel, rng_true, uc, cand
+    return idx, aux, cand
 
 
 @njit(cache=True)
 def snr_inputs(brg, cand, clutter_range_m, interference, clutter):
-    """The aspect brg + pi - heading, wrapped (``interfaces.wrap_angle`` of the array), the interference in
-    the candidate's cell (``np.interp`` over the clutter table; the range itself without clutter) and the
-    bases and exponents of the one power call: D_kt^1.5, R^4, 10^(A_w / 10), in that order."""
+    """Rows (2, n): the aspect brg + pi - heading, wrapped (``interfaces.wrap_angle`` of the array), and the
+    interference in the candidate's cell (``np.interp`` over the clutter table; the range itself without
+    clutter); rows (2, 3 n): the bases and the exponents of the one power call, D_kt^1.5, R^4, 10^(A_w / 10)."""
     n = cand.shape[1]
     aspect = np.empty(n)
-    base = np.empty(3 * n)
-    expo = np.empty(3 * n)
+    bx = np.empty((2, 3 * n))
+    base = bx[0]
+    expo = bx[1]
     for i in range(n):
         aspect[i] = brg[i] + np.pi - cand[3, i]
         base[i] = cand[6, i]
@@ -107,8 +110,13 @@ def snr_inputs(brg, cand, clutter_range_m, interference, clutter):
         expo[n + i] = 4.0
         base[2 * n + i] = 10.0
         expo[2 * n + i] = cand[7, i]
-    ip = np.interp(cand[0], clutter_range_m, interference) if clutter else cand[0].copy()
-    return _wrap(aspect, -np.pi), base, expo, ip
+    ai = np.empty((2, n))
+    ai[0] = _wrap(aspect, -np.pi)
+    if clutter:
+        ai[1] = np.interp(cand[0], clutter_range_m, interference)
+    else:
+        ai[1] = cand[0]
+    return ai, bx
 
 
 @njit(cache=True)
@@ -138,15 +146,15 @@ def measure_front(det, idx, cand, snr, aspect, sin_a, cos_a, sin_h, cos_h, noise
     """The detected echoes: the rows of ``radar_kernels.measure_prep`` (14, D) and their indices, the sigmas
     with the accuracy floors (``hypot``), the echo centroids relative to the own ship (D, 2; with the
     headings' and aspects' sines and cosines of the candidates), their range and the glint sigmas'
-    hypots (``Radar._measure_real`` before its arctan2): (prep, ids, cen, rows (5, D) r_c sr sb g_r g_x)."""
+    hypots (``Radar._measure_real`` before its arctan2): (prep, ids, cen), prep's rows 14-18 r_c, sr, sb, g_r, g_x."""
     d = 0
     for n in range(det.size):
         if det[n]:
             d += 1
-    out = np.empty((14, d))
+    out = np.empty((19, d))
     ids = np.empty(d, np.int64)
     cen = np.empty((d, 2))
-    rows = np.empty((5, d))
+    rows = out[14:]
     m = 0
     for n in range(det.size):
         if not det[n]:
@@ -192,11 +200,11 @@ def measure_front(det, idx, cand, snr, aspect, sin_a, cos_a, sin_h, cos_h, noise
         rows[3, m] = math.hypot(sa * ca, sc * sn)
         rows[4, m] = math.hypot(sa * sn, sc * ca)
         m += 1
-    return out, ids, cen, rows
+    return out, ids, cen
 
 
 @njit(cache=True)
-def measure_end(ids, prep, cen, rows, b_true, tv, vown, range_bias, quantised, cell, bearing_bias, gyro, vu,
+def measure_end(ids, prep, cen, b_true, tv, vown, range_bias, quantised, cell, bearing_bias, gyro, vu,
                 cell_var, range_bias_var, bias_var_b, clutter_b, heading):
     """``radar_kernels.measure_final``: rows (7, D) measured range, bearing (unwrapped), aliased range rate,
     stated range and bearing sigmas, random position sigma, and ``heading`` + the wrapped bearing (the compass
@@ -209,8 +217,8 @@ def measure_end(ids, prep, cen, rows, b_true, tv, vown, range_bias, quantised, c
         bw[d + i] = clutter_b[i]
     for m in range(d):
         j = ids[m]
-        r_c = rows[0, m]
-        srm, sbm, grm, gxm = rows[1, m], rows[2, m], rows[3, m], rows[4, m]
+        r_c = prep[14, m]
+        srm, sbm, grm, gxm = prep[15, m], prep[16, m], prep[17, m], prep[18, m]
         r_m = r_c + srm * prep[6, m] + range_bias
         if quantised:
             r_m = (np.floor(r_m / cell) + 0.5) * cell
