@@ -143,6 +143,7 @@ def kf_update(x, P, z, R, H):  # pragma: no cover - jit
     eye_h = _is_eye(H)
     xo = np.empty((N, 4))
     Po = np.empty((N, 4, 4))
+    T = np.empty((4, 4 + H.shape[0]))  # the Joseph form's scratch
     for k in range(N):
         xk = np.ascontiguousarray(x[k])
         Pk = np.ascontiguousarray(P[k])
@@ -158,7 +159,7 @@ def kf_update(x, P, z, R, H):  # pragma: no cover - jit
         K = matmul(PHT, inv(S))  # PHT @ solve(S, I)
         xo[k] = xk + matvec(K, y)
         I_KH = eye4 - (K.copy() if eye_h and _exact_operand(K) else matmul(K, H))
-        joseph(I_KH, Pk, K, Rk, Po[k])  # (I_KH @ P) @ I_KH.T + (K @ R) @ K.T
+        joseph(I_KH, Pk, K, Rk, Po[k], T)  # (I_KH @ P) @ I_KH.T + (K @ R) @ K.T
     return xo, Po
 
 

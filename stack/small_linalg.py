@@ -22,7 +22,7 @@ ties; ``tests/test_small_linalg.py`` re-checks against NumPy where the running m
   ``b_i = fma(-1, dot, b_i)`` below it, first largest ``|b_i|`` as pivot, the column below scaled by
   ``1 / pivot``), then for a matrix right-hand side ``trsm`` (forward with the unit lower factor, backward with
   the reciprocal of the diagonal, ``c_k = fma(-b_i, a_ki, c_k)``) and for a vector ``trsv`` (the same with a
-  division by the diagonal).
+  division by the diagonal); :func:`inv_to` into given arrays.
 
 Anything outside what was measured (other shapes, a non-finite operand of a solve, a zero or subnormal pivot)
 goes to numba's BLAS/LAPACK call itself, so the results and the errors (``LinAlgError`` of a singular or
@@ -120,12 +120,11 @@ def matvec(A, x):  # pragma: no cover - jit
 
 
 @njit(cache=True)
-def joseph(I_KH, P, K, R, out):  # pragma: no cover - jit
+def joseph(I_KH, P, K, R, out, T):  # pragma: no cover - jit
     """``out[:] = (I_KH @ P) @ I_KH.T + (K @ R) @ K.T`` (the Joseph-form covariance of a Kalman update, n x n with
-    K n x m), product by product as :func:`matmul_to` / :func:`matmul_bt_to` and the sum entry by entry, with
-    one scratch array instead of five temporaries. ``out`` overlaps no operand."""
+    K n x m), product by product as :func:`matmul_to` / :func:`matmul_bt_to` and the sum entry by entry, with the
+    scratch ``T`` (n x (n + m)) instead of five temporaries. ``out`` and ``T`` overlap no operand."""
     n, m = K.shape
-    T = np.empty((n, n + m))
     for i in range(n):
         for j in range(n):
             acc = 0.0
@@ -180,24 +179,32 @@ def dot(x, y):  # pragma: no cover - jit
 
 @njit(cache=True)
 def _finite(a):  # pragma: no cover - jit
-    """Whether every entry of the 1-D or 2-D array ``a`` is finite."""
-    for v in a.ravel():  # noqa: SIM110 - numba has no all() of a generator
+    """Whether every entry of the 2-D array ``a`` (any layout) is finite."""
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            if not np.isfinite(a[i, j]):
+                return False
+    return True
+
+
+@njit(cache=True)
+def _finite_vec(a):  # pragma: no cover - jit
+    """Whether every entry of the 1-D array ``a`` is finite."""
+    for v in a:  # noqa: SIM110 - numba has no all() of a generator
         if not np.isfinite(v):
             return False
     return True
 
 
 @njit(cache=True)
-def _lu(S):  # pragma: no cover - jit
-    """OpenBLAS ``dgetf2`` of the n x n matrix ``S`` (n <= 4: its GEMV and DOT calls take their tail loops):
-    the L\\U factors in one array, the pivot rows and a flag, True where the factorisation is the modelled one
-    (no zero or subnormal pivot)."""
+def _lu_to(S, a, piv):  # pragma: no cover - jit
+    """OpenBLAS ``dgetf2`` of the n x n matrix ``S`` (n <= 4: its GEMV and DOT calls take their tail loops) into
+    ``a`` (the L\\U factors) and ``piv`` (the pivot rows); True where the factorisation is the modelled one (no
+    zero or subnormal pivot)."""
     n = S.shape[0]
-    a = np.empty((n, n))
     for i in range(n):
         for j in range(n):
             a[i, j] = S[i, j]
-    piv = np.empty(n, np.int64)
     for j in range(n):
         for i in range(j):  # the earlier row interchanges, applied to column j
             ip = piv[i]
@@ -225,7 +232,7 @@ def _lu(S):  # pragma: no cover - jit
         piv[j] = jp
         p = a[jp, j]
         if not abs(p) >= _DBL_MIN:
-            return a, piv, False
+            return False
         r = 1.0 / p
         if jp != j:
             for c in range(j + 1):
@@ -234,21 +241,22 @@ def _lu(S):  # pragma: no cover - jit
                 a[jp, c] = t
         for i in range(j + 1, n):
             a[i, j] = r * a[i, j]
-    return a, piv, True
+    return True
 
 
 @njit(cache=True)
-def inv(S):  # pragma: no cover - jit
-    """``np.linalg.solve(S, np.eye(n))`` (the bits of NumPy's ``np.linalg.inv(S)``) for n = 2 or 4: dgetf2, the
-    row interchanges of I, then dtrsm forward (unit L) and backward (U, by the reciprocal of its diagonal). Other
-    sizes, a non-finite S or a zero or subnormal pivot: LAPACK itself (and its ``LinAlgError``)."""
+def inv_to(S, B, a, piv):  # pragma: no cover - jit
+    """``B[:] = np.linalg.solve(S, np.eye(n))`` (the bits of NumPy's ``np.linalg.inv(S)``) for n = 2 or 4, with
+    the scratch ``a`` (n x n) and ``piv`` (n integers): dgetf2, the row interchanges of I, then dtrsm forward
+    (unit L) and backward (U, by the reciprocal of its diagonal). Other sizes, a non-finite S or a zero or
+    subnormal pivot: LAPACK itself (and its ``LinAlgError``). ``B`` and ``a`` overlap nothing."""
     n = S.shape[0]
-    if not ((n == 2 or n == 4) and S.shape[1] == n and _finite(S)):
-        return np.linalg.solve(np.ascontiguousarray(S), np.eye(n))
-    a, piv, ok = _lu(S)
-    if not ok:
-        return np.linalg.solve(np.ascontiguousarray(S), np.eye(n))
-    B = np.eye(n)
+    if not ((n == 2 or n == 4) and S.shape[1] == n and _finite(S) and _lu_to(S, a, piv)):
+        B[:, :] = np.linalg.solve(np.ascontiguousarray(S), np.eye(n))
+        return
+    for i in range(n):
+        for c in range(n):
+            B[i, c] = 1.0 if i == c else 0.0
     for i in range(n):
         ip = piv[i]
         if ip != i:
@@ -266,6 +274,14 @@ def inv(S):  # pragma: no cover - jit
             B[i, c] = bb
             for k in range(i):
                 B[k, c] = fma(-bb, a[k, i], B[k, c])
+
+
+@njit(cache=True)
+def inv(S):  # pragma: no cover - jit
+    """``np.linalg.solve(S, np.eye(n))`` (:func:`inv_to`), a new array."""
+    n = S.shape[0]
+    B = np.empty((n, n))
+    inv_to(S, B, np.empty((n, n)), np.empty(n, np.int64))
     return B
 
 
@@ -275,10 +291,11 @@ def solve(S, y):  # pragma: no cover - jit
     forward (unit L) and backward (U, dividing by its diagonal). Other sizes, a non-finite S or y or a zero or
     subnormal pivot: LAPACK itself (and its ``LinAlgError``)."""
     n = S.shape[0]
-    if not ((n == 2 or n == 4) and S.shape[1] == n and _finite(S) and _finite(y)):
+    if not ((n == 2 or n == 4) and S.shape[1] == n and _finite(S) and _finite_vec(y)):
         return np.linalg.solve(np.ascontiguousarray(S), np.ascontiguousarray(y))
-    a, piv, ok = _lu(S)
-    if not ok:
+    a = np.empty((n, n))
+    piv = np.empty(n, np.int64)
+    if not _lu_to(S, a, piv):
         return np.linalg.solve(np.ascontiguousarray(S), np.ascontiguousarray(y))
     b = np.empty(n)
     for i in range(n):

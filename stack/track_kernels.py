@@ -33,7 +33,7 @@ from numba import njit
 from pytest_mass import interfaces
 
 from .scan_kernels import drop_stale_cache, gate_pairs, is_matching, py_hypot
-from .small_linalg import inv, joseph, matmul, matmul_bt, matmul_bt_to, matmul_to, matvec, matvec_to
+from .small_linalg import inv, inv_to, joseph, matmul, matmul_bt, matmul_bt_to, matmul_to, matvec, matvec_to
 
 drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")),
                  str(Path(__file__).with_name("small_linalg.py")))
@@ -65,7 +65,7 @@ def predict_all(X, P, F, Q):  # pragma: no cover - jit
 def _joseph(I_KH, P, K, R):  # pragma: no cover - jit
     """The Joseph-form covariance ``(I_KH @ P) @ I_KH.T + (K @ R) @ K.T`` (``small_linalg.joseph``)."""
     out = np.empty((4, 4))
-    joseph(I_KH, P, K, R, out)
+    joseph(I_KH, P, K, R, out, np.empty((4, 4 + K.shape[1])))
     return out
 
 
@@ -101,19 +101,41 @@ def _kf_update_selected(x, P, z, R, m):  # pragma: no cover - jit
     """:func:`kf_update` with H = the first ``m`` rows of I (m = 2: [I 0], m = 4: I), its selector products
     H x, P H', H (P H') and K H taken as the entries they select where :func:`_passes` says BLAS gives exactly
     those (I - K H: the columns beyond m are I's whatever the sign of BLAS' zeros, 0 - (+-0) = +0); the other
-    products and the inverse are ``small_linalg``'s."""
+    products and the inverse are ``small_linalg``'s, in one scratch array (numba's allocations cost ~0.3 us
+    each): W = [S | S^-1 | LU | K | I - K H | the Joseph form's scratch | y]."""
     if not (_passes(x, m) and _passes(P, m)):
         return kf_update(x, P, z, R, _HP if m == 2 else _I4)
-    y = z - x[:m]  # z - H x
-    PHT = np.ascontiguousarray(P[:, :m])  # P H'
-    S = np.ascontiguousarray(PHT[:m, :]) + R  # H P H' + R
-    K = matmul(PHT, inv(S))  # PHT @ solve(S, I)
-    if _passes(K, m):
-        I_KH = _I4.copy()
-        I_KH[:, :m] -= K  # I - K H
+    W = np.empty((4, 29))
+    S, Si, LU, K, I_KH, T = W[:m, 0:m], W[:m, 4:4 + m], W[:m, 8:8 + m], W[:, 12:12 + m], W[:, 16:20], W[:, 20:24 + m]
+    y = W[:m, 28]
+    for i in range(m):
+        y[i] = z[i] - x[i]  # z - H x
+        for j in range(m):
+            S[i, j] = P[i, j] + R[i, j]  # (P H')[:m] + R
+    inv_to(S, Si, LU, np.empty(m, np.int64))
+    matmul_to(P[:, :m], Si, K)  # (P H') @ S^-1
+    k_ok = True  # _passes(K, m)
+    for i in range(4):
+        for j in range(m):
+            if not np.isfinite(K[i, j]) or K[i, j] == 0.0:
+                k_ok = False
+    if k_ok:
+        for i in range(4):
+            for j in range(4):
+                I_KH[i, j] = _I4[i, j] - K[i, j] if j < m else _I4[i, j]  # I - K H
     else:
-        I_KH = _I4 - matmul(K, _HP if m == 2 else _I4)
-    return x + matvec(K, y), _joseph(I_KH, P, K, R)
+        KH = T[:, :4]
+        matmul_to(K, _HP if m == 2 else _I4, KH)
+        for i in range(4):
+            for j in range(4):
+                I_KH[i, j] = _I4[i, j] - KH[i, j]
+    xo = np.empty(4)
+    matvec_to(K, y, xo)
+    for i in range(4):
+        xo[i] = x[i] + xo[i]  # x + K y
+    Po = np.empty((4, 4))
+    joseph(I_KH, P, K, R, Po, T)
+    return xo, Po
 
 
 @njit(cache=True)

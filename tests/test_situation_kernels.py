@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from pytest_mass_baseline import small_linalg
 from pytest_mass_baseline.ais_fusion import AisFusion, AisFusionConfig, AisTarget, FusedTrack, states_many
 from pytest_mass_baseline.fusion import Track
 from pytest_mass_baseline.kalman import KalmanCV, cv_matrices_many, update_many
@@ -24,6 +25,11 @@ from scipy.optimize import linear_sum_assignment
 from pytest_mass.interfaces import AisReport
 
 H_FULL = np.eye(4)
+
+_BLAS_MISMATCHES = small_linalg.numpy_mismatches()
+needs_modelled_blas = pytest.mark.skipif(
+    _BLAS_MISMATCHES != 0, reason="the kernels' products and solves are small_linalg's, which equal NumPy's BLAS only "
+    f"where it is the modelled OpenBLAS kernel ({_BLAS_MISMATCHES} of 300 probes differ on this machine)")
 
 
 def _same(a, b) -> bool:
@@ -123,6 +129,7 @@ class _FormerFusion(AisFusion):
 
 
 # ------------------------------------------------------------------------------------------- kernels
+@needs_modelled_blas
 def test_ais_states_equal_the_former_stack_and_the_target_state() -> None:
     rng = np.random.default_rng(61)
     cfg = AisFusionConfig()
@@ -147,6 +154,7 @@ def test_ais_states_equal_the_former_stack_and_the_target_state() -> None:
         assert _same(x1, xs[k]) and _same(P1, Ps[k])
 
 
+@needs_modelled_blas
 @pytest.mark.parametrize(("n_a", "n_r"), [(1, 1), (3, 3), (5, 2), (30, 30), (60, 45)])
 def test_ais_costs_equal_the_former_solve_and_assignment(n_a: int, n_r: int) -> None:
     rng = np.random.default_rng(62 + n_a * n_r)
@@ -178,6 +186,7 @@ def test_ais_costs_flag_non_finite_and_raise_on_singular() -> None:
         ais_costs(xa, np.zeros((1, 4, 4)), xr, np.zeros((1, 4, 4)), 40.0, 20.0)
 
 
+@needs_modelled_blas
 @pytest.mark.parametrize("n", [1, 2, 3, 7, 30])
 def test_kf_update_equals_update_many_and_the_single_filter(n: int) -> None:
     rng = np.random.default_rng(63 + n)
@@ -226,6 +235,7 @@ def _fused_rows(out: list[FusedTrack]) -> list[tuple]:
     return [(f.track_id, np.asarray(f.x).tobytes(), np.asarray(f.P).tobytes(), f.hits, f.source, f.mmsi) for f in out]
 
 
+@needs_modelled_blas
 @pytest.mark.parametrize("seed", range(6))
 def test_fuse_equals_the_former_fusion_step_by_step(seed: int) -> None:
     """Both fusions, fed the same AIS reports and (copies of) the same radar tracks for 120 scans: the same fused
@@ -284,6 +294,7 @@ class _Reporter:
         return ()
 
 
+@needs_modelled_blas
 def test_fuse_with_a_non_finite_candidate_takes_the_numpy_form() -> None:
     """A radar track with a NaN in its covariance next to an AIS target: the kernel hands the association to the
     NumPy form (numba's solve rejects NaN, NumPy's returns it), so the result is the former one."""
@@ -308,6 +319,7 @@ def test_fuse_with_a_non_finite_candidate_takes_the_numpy_form() -> None:
 
 
 # ------------------------------------------------------------------------------------------- awareness, visibility
+@needs_modelled_blas
 @pytest.mark.parametrize("n", [1, 3, 30, 100])
 def test_cpa_picture_equals_the_former_geometry_and_stacked_variance(n: int) -> None:
     """``cpa_picture`` = the former ``Awareness._geometry``: ``cpa_geometry``, then ``g' P g`` as NumPy's stacked

@@ -75,10 +75,10 @@ def test_joseph_is_numpy(m: int) -> None:
     rng = np.random.default_rng(40 + m)
     I_KH, P = _entries(rng, (CASES, 4, 4)), _spd(rng, 4, CASES)
     K, R = _entries(rng, (CASES, 4, m)), _spd(rng, m, CASES)
-    out = np.empty((4, 4))
+    out, scratch = np.empty((4, 4)), np.empty((4, 4 + m))
     bad = 0
     for a, p, k, r in zip(I_KH, P, K, R, strict=True):
-        sl.joseph(a, p, k, r, out)
+        sl.joseph(a, p, k, r, out, scratch)
         bad += out.tobytes() != ((a @ p) @ a.T + (k @ r) @ k.T).tobytes()
     assert bad == 0
 

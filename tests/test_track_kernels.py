@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from pytest_mass_baseline import track_kernels
+from pytest_mass_baseline import small_linalg, track_kernels
 from pytest_mass_baseline.fusion import Track, Tracker, _mahalanobis2, _Measurements, _separate, gate_screen
 from pytest_mass_baseline.kalman import KalmanCV, cv_matrices, predict_many, update_many
 from pytest_mass_baseline.scan_kernels import gate_pairs, hit_llr, merge_pairs, pair_mahalanobis
@@ -25,6 +25,11 @@ import pytest_mass
 from pytest_mass.interfaces import RadarDetections
 
 REPO = Path(__file__).resolve().parents[1]
+
+_BLAS_MISMATCHES = small_linalg.numpy_mismatches()
+needs_modelled_blas = pytest.mark.skipif(
+    _BLAS_MISMATCHES != 0, reason="the kernels' products and solves are small_linalg's, which equal NumPy's BLAS only "
+    f"where it is the modelled OpenBLAS kernel ({_BLAS_MISMATCHES} of 300 probes differ on this machine)")
 _H_POS = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
 _H_FULL = np.eye(4)
 _LN_2PI = math.log(2.0 * math.pi)
@@ -407,6 +412,7 @@ def _same_float(a, b) -> bool:  # noqa: ANN001
     return a == b or (a != a and b != b)
 
 
+@needs_modelled_blas
 @pytest.mark.parametrize(("case", "weather"), [("scenarios/imazu/imazu_14.yaml", None),
                                                ("benchmarks/open_sea/open_sea_030.yaml", None)])
 def test_tracker_equals_the_former_tracker_on_captured_runs(case: str, weather: str | None) -> None:
@@ -442,6 +448,7 @@ def _spd(rng: np.random.Generator, scale: np.ndarray) -> np.ndarray:
     return a @ a.T + np.eye(len(scale))
 
 
+@needs_modelled_blas
 def test_kalman_kernels_equal_kalmancv() -> None:
     """predict_all and update_detection (its selector shortcuts and, with a zero or non-finite-free zero entry, the
     plain BLAS form) against KalmanCV's NumPy predict/update and the stacked predict_many, bit for bit."""
