@@ -98,20 +98,13 @@ class VisibilityEstimator:
         # (track id, range, bearing) of the tracks precise enough: sqrt(max(P00, P11)) <= max_track_sigma_m
         sig, rng_m, brg = polar
         keep = np.flatnonzero(~(sig > cfg.max_track_sigma_m))
+        ids = [tracks[k].track_id for k in keep.tolist()]
         rngs = rng_m[keep]
-        if len(keep) and self._sightings:
-            hit_k = self._match(rngs, brg[keep])
-            near = np.flatnonzero(hit_k | (rngs < cfg.check_range_m))
-            hits = hit_k[near].tolist()
-        else:
-            near = np.flatnonzero(rngs < cfg.check_range_m)
-            hits = [False] * len(near)
-        # only the tracks sighted or inside the check range change anything below, in their order
-        ids = [tracks[k].track_id for k in keep[near].tolist()]
+        hits = self._match(rngs, brg[keep]).tolist() if ids and self._sightings else [False] * len(ids)
         inside: set[int] = set()
         seen_now: list[tuple[int, float]] = []
         misses: list[tuple[int, float]] = []
-        for tid, rng, hit in zip(ids, rngs[near].tolist(), hits, strict=True):
+        for tid, rng, hit in zip(ids, rngs.tolist(), hits, strict=True):
             if hit:
                 self._last_seen[tid] = t_s
                 seen_now.append((tid, rng))
