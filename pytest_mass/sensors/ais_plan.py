@@ -86,7 +86,9 @@ class AisPlan:
         self._lo = call_lo.tolist()
         self._target = target.tolist()
         self._heard_slot, self._true_e, self._true_n = (fx[7] != 0.0).tolist(), fx[8].tolist(), fx[9].tolist()
-        self._values = values.T.tolist()  # per transmission: t_rx, lat, lon, east, north, sog, cog, heading, rot
+        # per transmission: t_rx, lat, lon, east, north, sog, cog, heading, rot (rows taken as floats when heard: a
+        # long run's lists of them would hold some 300 bytes per transmission for the whole run)
+        self._values = np.ascontiguousarray(values.T)
         r = sim._range_m
         self._range = r.tolist()
         self._r2_in, self._r2_out = (r * r * (1.0 - _TIGHT)).tolist(), (r * r * (1.0 + _TIGHT)).tolist()
@@ -151,7 +153,7 @@ class AisPlan:
             d2 = dx * dx + dy * dy
             if not d2 < self._r2_in[i] and (d2 > self._r2_out[i] or hypot(dx, dy) > self._range[i]):
                 continue
-            t_rx, lat, lon, east, north, sog, cog, hdg, rot = values[m]
+            t_rx, lat, lon, east, north, sog, cog, hdg, rot = values[m].tolist()
             mmsi, ais_class, msg_type, nav_status = static[i]
             pending.append(AisReception(AisReport(t, t_rx, mmsi, ais_class, msg_type, nav_status, lat, lon, east,
                                                   north, sog, cog, hdg, rot), i, utc_second))
