@@ -26,7 +26,12 @@ from pytest_mass.sensors.visibility import (
     NM_M,
     visual_detection_range_m,
 )
+from pytest_mass.world.numba_cache import drop_stale_kernel_cache
 from pytest_mass.world.weather import Weather, visibility_from_lwc_m
+
+# _look_out compiles interfaces.wrap_angle into itself (see numba_cache)
+drop_stale_kernel_cache(__file__, wrap_angle.__code__.co_filename)
+_wrap = njit(wrap_angle)  # the project's one angle-wrap helper, compiled: on an array, the array form
 
 
 @dataclass(frozen=True)
@@ -135,7 +140,7 @@ class Lookout:
         :meth:`step` returns, without the objects. The draws: one uniform per target (seen or not), then
         the bearing errors and the range errors, one normal per target each (``Generator.normal(0, s)`` is
         ``0 + s z``, so they come from one call); the arithmetic in :func:`_look_prep` and
-        :func:`_look_range` between NumPy's arctan2, exp and the one angle-wrap helper."""
+        :func:`_look_out` (with the one angle-wrap helper compiled) around NumPy's arctan2 and exp."""
         t = float(t_s)
         if t < self._next_look_s:
             return None
@@ -146,26 +151,23 @@ class Lookout:
         k = tp.shape[0]
         u = rng.random(k)
         z = rng.standard_normal(2 * k)
-        rel, true_range, seen, noise_b, noise_r = _look_prep(tp, np.asarray(own_position_m, float).reshape(2),
-                                                             self.detection_range_m, p.pd_max, p.pd_ramp_frac, u,
-                                                             z, math.radians(p.bearing_sigma_deg), p.range_rel_sigma)
-        bearing = wrap_angle(np.arctan2(rel[:, 0], rel[:, 1]) + noise_b, start_rad=0.0)
-        est = _look_range(true_range, np.exp(noise_r), p.range_quantum_m)
-        idx = np.flatnonzero(seen)
-        return idx.tolist(), bearing[idx].tolist(), est[idx].tolist()
+        rel, prep = _look_prep(tp, np.asarray(own_position_m, float).reshape(2), self.detection_range_m, p.pd_max,
+                               p.pd_ramp_frac, u, z, math.radians(p.bearing_sigma_deg), p.range_rel_sigma)
+        idx, out = _look_out(np.arctan2(rel[:, 0], rel[:, 1]), prep, np.exp(prep[3]), p.range_quantum_m)
+        return idx.tolist(), out[0].tolist(), out[1].tolist()
 
 
 @njit(cache=True, error_model="numpy")
 def _look_prep(tp, own, max_range_m, pd_max, ramp_frac, u, z, sigma_b, sigma_r):
-    """The targets relative to the own ship, their range, which are seen (u < Pd,
-    :func:`detection_probability` element by element: the clip and the where with NaN as NumPy has them)
+    """The targets relative to the own ship (k, 2), and rows (4, k): their range, whether they are seen (1.0 or 0.0:
+    u < Pd, :func:`detection_probability` element by element, the clip and the where with NaN as NumPy has them)
     and the bearing and range errors 0 + sigma z (the first k normals, then the next k)."""
     k = tp.shape[0]
     rel = np.empty((k, 2))
-    r = np.empty(k)
-    seen = np.empty(k, np.bool_)
-    nb = np.empty(k)
-    nr = np.empty(k)
+    prep = np.empty((4, k))
+    r = prep[0]
+    nb = prep[2]
+    nr = prep[3]
     for j in range(k):
         rel[j, 0] = tp[j, 0] - own[0]
         rel[j, 1] = tp[j, 1] - own[1]
@@ -175,17 +177,34 @@ def _look_prep(tp, own, max_range_m, pd_max, ramp_frac, u, z, sigma_b, sigma_r):
         frac = frac if (frac != frac or frac > 0.0) else 0.0  # np.clip(x, 0, 1): NaN stays NaN
         frac = frac if (frac != frac or frac < 1.0) else 1.0
         pd = pd_max * frac if rmax > 0 else 0.0
-        seen[j] = u[j] < pd
+        prep[1, j] = 1.0 if u[j] < pd else 0.0
         nb[j] = 0.0 + sigma_b * z[j]
         nr[j] = 0.0 + sigma_r * z[k + j]
-    return rel, r, seen, nb, nr
+    return rel, prep
 
 
 @njit(cache=True, error_model="numpy")
-def _look_range(true_range, factor, quantum_m):
-    """The range estimate max(rint(R f / q), 1) q (round half to even, as ``np.rint``)."""
-    out = np.empty(true_range.size)
-    for j in range(true_range.size):
-        e = np.rint(true_range[j] * factor[j] / quantum_m)
-        out[j] = (e if (e > 1.0 or e != e) else 1.0) * quantum_m
-    return out
+def _look_out(atan, prep, factor, quantum_m):
+    """The seen targets' indices and rows (2, s): the bearing ``wrap_angle(atan + error, 0)`` (the array form, as
+    the former NumPy call) and the range estimate max(rint(R f / q), 1) q (round half to even, as ``np.rint``) from the range and ``factor`` (NumPy's exp of the range
+    error); ``prep`` is :func:`_look_prep`'s rows, ``atan`` NumPy's arctan2 of the relative positions."""
+    k = atan.size
+    b = np.empty(k)
+    for j in range(k):
+        b[j] = atan[j] + prep[2, j]
+    b = _wrap(b, 0.0)
+    n = 0
+    for j in range(k):
+        if prep[1, j] != 0.0:
+            n += 1
+    idx = np.empty(n, np.int64)
+    out = np.empty((2, n))
+    m = 0
+    for j in range(k):
+        if prep[1, j] != 0.0:
+            idx[m] = j
+            out[0, m] = b[j]
+            e = np.rint(prep[0, j] * factor[j] / quantum_m)
+            out[1, m] = (e if (e > 1.0 or e != e) else 1.0) * quantum_m
+            m += 1
+    return idx, out
