@@ -486,21 +486,8 @@ def evaluate_target(
             f"no risk of collision: the range never closed to {_f(DETECT_RANGE_M)} m with a predicted CPA "
             f"below {_f(RISK_RANGE_M)} m"
         )
-        return ColregResult(
-            target,
-            "none",
-            None,
-            None,
-            MappingProxyType({}),
-            1.0,
-            True,
-            why,
-            None,
-            "none",
-            restricted_visibility,
-            0,
-            not_judged,
-        )
+        return ColregResult(target, "none", None, None, MappingProxyType({}), 1.0, True, why, None, "none",
+                            restricted_visibility, 0, not_judged)
     best: tuple[float, Episode, list[_Term], str] | None = None
     for ep in episodes:
         terms, turn = _judge_encounter(
