@@ -26,7 +26,8 @@ ties; ``tests/test_small_linalg.py`` re-checks against NumPy where the running m
 
 Anything outside what was measured (other shapes, a non-finite operand of a solve, a zero or subnormal pivot)
 goes to numba's BLAS/LAPACK call itself, so the results and the errors (``LinAlgError`` of a singular or
-non-finite matrix) stay the former ones. No fastmath: the order above is the order of the code.
+non-finite matrix) stay the former ones. Products of non-finite operands give inf and NaN where BLAS does; the
+sign and payload of such a NaN are not modelled. No fastmath: the order above is the order of the code.
 """
 
 from __future__ import annotations
