@@ -33,7 +33,7 @@ from numba import njit
 from pytest_mass import interfaces
 
 from .scan_kernels import drop_stale_cache, gate_pairs, is_matching, py_hypot
-from .small_linalg import inv, inv_to, joseph, matmul, matmul_bt, matmul_bt_to, matmul_to, matvec, matvec_to
+from .small_linalg import inv_to, joseph, matmul_bt_to, matmul_to, matvec_to
 
 drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")),
                  str(Path(__file__).with_name("small_linalg.py")))
@@ -62,23 +62,36 @@ def predict_all(X, P, F, Q):  # pragma: no cover - jit
 
 
 @njit(cache=True)
-def _joseph(I_KH, P, K, R):  # pragma: no cover - jit
-    """The Joseph-form covariance ``(I_KH @ P) @ I_KH.T + (K @ R) @ K.T`` (``small_linalg.joseph``)."""
-    out = np.empty((4, 4))
-    joseph(I_KH, P, K, R, out, np.empty((4, 4 + K.shape[1])))
-    return out
-
-
-@njit(cache=True)
 def kf_update(x, P, z, R, H):  # pragma: no cover - jit
     """``KalmanCV.update``: y = z - H x, S = H P H' + R, K = P H' S^-1, x + K y, Joseph-form P (``small_linalg``'s
-    products and inverse: NumPy's bits)."""
-    y = z - matvec(H, x)  # z - H @ x
-    PHT = matmul_bt(P, H)  # P @ H.T
-    S = matmul(H, PHT) + R
-    K = matmul(PHT, inv(S))  # PHT @ solve(S, I)
-    I_KH = _I4 - matmul(K, H)
-    return x + matvec(K, y), _joseph(I_KH, P, K, R)
+    products and inverse: NumPy's bits), in one scratch array W = [S | S^-1 | LU | K | I - K H | the Joseph
+    form's scratch | y | P H']."""
+    m = H.shape[0]
+    W = np.empty((4, 33))
+    S, Si, LU, K, I_KH, T = W[:m, 0:m], W[:m, 4:4 + m], W[:m, 8:8 + m], W[:, 12:12 + m], W[:, 16:20], W[:, 20:24 + m]
+    y, PHT = W[:m, 28], W[:, 29:29 + m]
+    matvec_to(H, x, y)
+    for i in range(m):
+        y[i] = z[i] - y[i]  # z - H @ x
+    matmul_bt_to(P, H, PHT)  # P @ H.T
+    matmul_to(H, PHT, S)
+    for i in range(m):
+        for j in range(m):
+            S[i, j] = S[i, j] + R[i, j]  # H @ PHT + R
+    inv_to(S, Si, LU, np.empty(m, np.int64))
+    matmul_to(PHT, Si, K)  # PHT @ solve(S, I)
+    KH = T[:, :4]
+    matmul_to(K, H, KH)
+    for i in range(4):
+        for j in range(4):
+            I_KH[i, j] = _I4[i, j] - KH[i, j]
+    xo = np.empty(4)
+    matvec_to(K, y, xo)
+    for i in range(4):
+        xo[i] = x[i] + xo[i]  # x + K @ y
+    Po = np.empty((4, 4))
+    joseph(I_KH, P, K, R, Po, T)
+    return xo, Po
 
 
 @njit(cache=True)
