@@ -26,7 +26,7 @@ from numba import njit
 from pytest_mass import interfaces
 
 from .scan_kernels import ais_pairs, cpa_geometry, cpa_sigma, drop_stale_cache, py_hypot, wrap
-from .small_linalg import dot, inv, joseph, matmul, matmul_bt, matmul_bt_to, matvec, solve, vecmat
+from .small_linalg import dot, inv, joseph, matmul, matmul_bt, matmul_bt_to, matvec, solve_to, vecmat
 
 drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")),
                  str(Path(__file__).with_name("small_linalg.py")))
@@ -93,9 +93,12 @@ def ais_costs(xa, Pa, xr, Pr, bound, gate):  # pragma: no cover - jit
     n = ia.shape[0]
     if not (np.isfinite(ys).all() and np.isfinite(Ss).all()):
         return ia[:0], ir[:0], d2, 2
+    s = np.empty(4)  # np.linalg.solve(S, y) and its scratch
+    lu = np.empty((4, 4))
+    piv = np.empty(4, np.int64)
     for m in range(n):
         y = ys[m]
-        s = solve(Ss[m], y)  # np.linalg.solve(S, y)
+        solve_to(Ss[m], y, s, lu, piv)
         d2[ia[m], ir[m]] = (y[0] * s[0] + y[2] * s[2]) + (y[1] * s[1] + y[3] * s[3])
     row = np.zeros(A, np.bool_)
     col = np.zeros(Rn, np.bool_)

@@ -22,7 +22,7 @@ ties; ``tests/test_small_linalg.py`` re-checks against NumPy where the running m
   ``b_i = fma(-1, dot, b_i)`` below it, first largest ``|b_i|`` as pivot, the column below scaled by
   ``1 / pivot``), then for a matrix right-hand side ``trsm`` (forward with the unit lower factor, backward with
   the reciprocal of the diagonal, ``c_k = fma(-b_i, a_ki, c_k)``) and for a vector ``trsv`` (the same with a
-  division by the diagonal); :func:`inv_to` into given arrays.
+  division by the diagonal); :func:`inv_to` and :func:`solve_to` into given arrays.
 
 Anything outside what was measured (other shapes, a non-finite operand of a solve, a zero or subnormal pivot)
 goes to numba's BLAS/LAPACK call itself, so the results and the errors (``LinAlgError`` of a singular or
@@ -287,18 +287,15 @@ def inv(S):  # pragma: no cover - jit
 
 
 @njit(cache=True)
-def solve(S, y):  # pragma: no cover - jit
-    """``np.linalg.solve(S, y)`` of a vector ``y`` for n = 2 or 4: dgetf2, the row interchanges of y, then dtrsv
-    forward (unit L) and backward (U, dividing by its diagonal). Other sizes, a non-finite S or y or a zero or
-    subnormal pivot: LAPACK itself (and its ``LinAlgError``)."""
+def solve_to(S, y, b, a, piv):  # pragma: no cover - jit
+    """``b[:] = np.linalg.solve(S, y)`` of a vector ``y`` for n = 2 or 4, with the scratch ``a`` (n x n) and
+    ``piv`` (n integers): dgetf2, the row interchanges of y, then dtrsv forward (unit L) and backward (U, dividing
+    by its diagonal). Other sizes, a non-finite S or y or a zero or subnormal pivot: LAPACK itself (and its
+    ``LinAlgError``). ``b`` and ``a`` overlap nothing."""
     n = S.shape[0]
-    if not ((n == 2 or n == 4) and S.shape[1] == n and _finite(S) and _finite_vec(y)):
-        return np.linalg.solve(np.ascontiguousarray(S), np.ascontiguousarray(y))
-    a = np.empty((n, n))
-    piv = np.empty(n, np.int64)
-    if not _lu_to(S, a, piv):
-        return np.linalg.solve(np.ascontiguousarray(S), np.ascontiguousarray(y))
-    b = np.empty(n)
+    if not ((n == 2 or n == 4) and S.shape[1] == n and _finite(S) and _finite_vec(y) and _lu_to(S, a, piv)):
+        b[:] = np.linalg.solve(np.ascontiguousarray(S), np.ascontiguousarray(y))
+        return
     for i in range(n):
         b[i] = y[i]
     for i in range(n):
@@ -314,6 +311,14 @@ def solve(S, y):  # pragma: no cover - jit
         b[i] = b[i] / a[i, i]
         for k in range(i):
             b[k] = fma(-b[i], a[k, i], b[k])
+
+
+@njit(cache=True)
+def solve(S, y):  # pragma: no cover - jit
+    """``np.linalg.solve(S, y)`` of a vector ``y`` (:func:`solve_to`), a new array."""
+    n = S.shape[0]
+    b = np.empty(n)
+    solve_to(S, y, b, np.empty((n, n)), np.empty(n, np.int64))
     return b
 
 
