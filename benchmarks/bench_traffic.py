@@ -19,7 +19,7 @@ machine it does not count the time spent waiting for a core). The per-scan work,
 the radar scan and the baseline stack's scan cycle (``Radar.scan``, ``BaselineStack._scan``: tracker,
 AIS fusion, visibility, awareness, CDCA), is divided by the number of scans; everything else (dynamics,
 own-ship sensors, AIS and lookout, the stack's per-step guidance and control, the runner) by the number
-of steps; of it, the AIS receiver (``AisSimulator.step``) is printed on its own, per step. Printed:
+of steps; of it, the AIS receiver (``SensorSuite._ais``) is printed on its own, per step. Printed:
 per-step and per-scan cost, the real-time factor of the closed loop (judging excluded), the mean
 number of targets within radar range, and the cost per target in range.
 """
@@ -99,7 +99,7 @@ def bench(n_targets: int, repeats: int = 2) -> dict[str, float]:
     timers = MethodTimer(time.process_time)
     from pytest_mass_baseline.visibility import VisibilityEstimator
 
-    from pytest_mass.sensors.ais import AisSimulator
+    from pytest_mass.loop.sensing import SensorSuite
     from pytest_mass.sensors.radar import Radar
 
     timers.wrap(Radar, "scan", "radar scan")
@@ -107,7 +107,7 @@ def bench(n_targets: int, repeats: int = 2) -> dict[str, float]:
     timers.wrap(Tracker, "update", "  tracker")
     timers.wrap(AisFusion, "fuse", "  AIS fusion")
     timers.wrap(VisibilityEstimator, "update", "  visibility")
-    timers.wrap(AisSimulator, "step", "AIS receiver")  # per step, not in the scan cycle
+    timers.wrap(SensorSuite, "_ais", "AIS receiver")  # per step, not in the scan cycle
     timers.wrap(Awareness, "update", "  awareness")
     timers.wrap(VelocityObstacleCDCA, "decide", "  CDCA decide")
     best: dict[str, float] | None = None

@@ -161,16 +161,12 @@ def test_ais_following_the_own_ship_gives_the_same_run(case, monkeypatch) -> Non
         return plain_observe(self, *args)
 
     monkeypatch.setattr(SensorSuite, "observe", counting)
-    observed.append(0)
-    plain = run(sc)
-    built = runner._build
-
-    def following(*args, **kwargs):
-        out = built(*args, **kwargs)
-        out[3].follow_own_ship(out[1]._rec)  # (chart, ship, trace, suite, context)
-        return out
-
-    monkeypatch.setattr(runner, "_build", following)
+    follow = SensorSuite.follow_own_ship
+    with monkeypatch.context() as m:  # the runner follows the own ship: once without it
+        m.setattr(SensorSuite, "follow_own_ship", lambda self, record: None)
+        observed.append(0)
+        plain = run(sc)
+    assert SensorSuite.follow_own_ship is follow and runner.SensorSuite is SensorSuite
     observed.append(0)
     followed = run(sc)
     assert _trace_digest(followed.trace) == _trace_digest(plain.trace)

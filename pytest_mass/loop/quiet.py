@@ -177,7 +177,7 @@ class QuietLoop:
     def __init__(self, stack: QuietSteps, suite: Any, ship: Any, tr: Any, dt_s: float, goal_m: Any,
                  goal_r2: float) -> None:
         self.stack, self.suite, self.own = stack, suite, suite.own
-        self.ship_buf = ship._buf
+        self.ship_buf = ship.kernel_buffer
         self.nav = np.empty(12)
         self.out = np.zeros(len(QUIET_OUT))
         self.fixes = np.empty((MAX_STEPS, 3))

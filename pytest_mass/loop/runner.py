@@ -320,6 +320,7 @@ def _build(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, se
     tr = _trace_with_targets(scenario, n_max, draft)
     # radar, own-ship sensors, AIS and lookout (their generators spawned after the existing ones), faults
     suite = SensorSuite(scenario, weather, radar_profile, tr, chart.line_of_sight, (radar_ss, sens_ss, *root_ss.spawn(2)))
+    suite.follow_own_ship(ship.record_rows)  # an AIS transmission is then no step of its own (the same reports)
     context = replace(_context(scenario, draft, occupancy, radar_profile, seed),
                       ais_receiver=suite.ais is not None, lookout=suite.lookout is not None)
     return chart, ship, tr, suite, context

@@ -359,6 +359,18 @@ class S175:
         return self._rec[:int(self._buf[B_KREC])]
 
     @property
+    def record_rows(self) -> np.ndarray:
+        """The whole record, ``(record_steps, REC_COLS)`` (a view; row ``s`` is step ``s``'s nav read, filled as
+        the steps are made: :attr:`record` is its filled part)."""
+        return self._rec
+
+    @property
+    def kernel_buffer(self) -> np.ndarray:
+        """The ship's kernel state buffer (``s175_kernels``' layout), for a kernel that advances the ship
+        itself (``loop/quiet.py``); :meth:`kernel_calls` are its Python-side calls."""
+        return self._buf
+
+    @property
     def sog_mps(self) -> float:
         vn, ve = self._ground_velocity()
         return math.hypot(vn, ve)
