@@ -220,6 +220,29 @@ def test_recording_names_never_collide_and_stay_short(tmp_path):
     assert long.read_bytes() == b"x"
 
 
+def test_atomic_file_replaces_an_existing_file_and_removes_the_old_one(tmp_path):
+    """The old file gets a second name before the new one is renamed over it (so the rename frees nothing);
+    a background thread removes that name: afterwards only the new file is there, and a reader holding the
+    old file open still reads it whole."""
+    from pytest_mass.record.files import wait_for_removals
+
+    target = tmp_path / "run.rrd"
+    target.write_bytes(b"old" * 1000)
+    with target.open("rb") as reader:
+        for k in range(3):
+            with atomic_file(target) as tmp:
+                tmp.write_bytes(b"new%d" % k)
+            assert target.read_bytes() == b"new%d" % k  # in place as soon as atomic_file returns
+        wait_for_removals()
+        assert reader.read() == b"old" * 1000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+    with pytest.raises(RuntimeError), atomic_file(target) as tmp:
+        tmp.write_bytes(b"broken")
+        raise RuntimeError("no")
+    wait_for_removals()
+    assert target.read_bytes() == b"new2" and sorted(p.name for p in tmp_path.iterdir()) == ["run.rrd"]
+
+
 def test_long_scenario_name_records(pytester, tmp_path):
     pytester.makeini("[pytest]\nmass_scenario_dirs = scenarios\n")
     name = "n" * 200

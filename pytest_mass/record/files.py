@@ -11,10 +11,12 @@ Reading back uses :class:`rerun.chunk.RrdReader` (rerun 0.41 has no ``rerun.data
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import os
 import re
 import subprocess
+import threading
 import uuid
 from collections import defaultdict
 from collections.abc import Iterator
@@ -63,16 +65,45 @@ def atomic_file(path: Path) -> Iterator[Path]:
     """Yield a hidden temporary path next to ``path`` (``.<stem>.<pid>.<random>.part``, the stem cut to
     40 characters so the name stays short); on normal exit it replaces ``path``, on an exception (a
     KeyboardInterrupt too: SIGTERM is one, see report/session.py) it is removed and the exception
-    propagates. Leftovers of killed processes are removed by :func:`remove_stale_parts`."""
+    propagates. Leftovers of killed processes are removed by :func:`remove_stale_parts`.
+
+    Replacing an existing file frees its blocks in the ``rename`` (~5 ms for a 5 MB recording), so the
+    old file first gets a second name (a hard link, another ``.part`` name), the new one is renamed over
+    the path (atomic as before, and now without freeing anything), and the second name is removed by a
+    background thread (:func:`wait_for_removals` waits for them; the process's exit does too)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     stem = _SAFE_CHARS.sub("-", path.stem)[:40] or "file"
-    tmp = path.with_name(f".{stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.part")
+    tmp, old = (path.with_name(f".{stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.part") for _ in range(2))
     try:
         yield tmp
+        try:
+            os.link(path, old)
+        except OSError:  # no file yet, or a file system without hard links: a plain replace
+            old = None
         os.replace(tmp, path)
+        if old is not None:
+            _remove_later(old)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+_REMOVALS: list[threading.Thread] = []
+
+
+def _remove_later(path: Path) -> None:
+    _REMOVALS[:] = [t for t in _REMOVALS if t.is_alive()]
+    thread = threading.Thread(target=path.unlink, kwargs={"missing_ok": True}, name="pytest-mass-unlink", daemon=True)
+    thread.start()
+    _REMOVALS.append(thread)
+
+
+@atexit.register
+def wait_for_removals() -> None:
+    """Wait until the old files that :func:`atomic_file` replaced are removed."""
+    for thread in list(_REMOVALS):
+        thread.join()
+    _REMOVALS.clear()
 
 
 def _alive(pid: int) -> bool:
