@@ -38,6 +38,7 @@ import threading
 import time
 from dataclasses import replace
 from math import hypot, isfinite
+from operator import attrgetter
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -404,6 +405,10 @@ def _add_detections(tr: Trace, scans: list[RadarScan]) -> None:
     tr.det_truth_index = np.concatenate([s.truth_index for s in scans]).astype(np.int64)
 
 
+_TRACK_FIELDS = attrgetter("track_id", "position_m", "velocity_mps", "covariance", "confirmed", "tcpa_s", "dcpa_m",
+                           "encounter")
+
+
 class TrackColumns:
     """The stack's track samples of a run (t, id, position, velocity, covariance, confirmed, TCPA, DCPA,
     encounter), one list per field: floats, ints, bools, strings and arrays are not tracked by the cycle
@@ -412,21 +417,15 @@ class TrackColumns:
 
     def __init__(self) -> None:
         self.cols: tuple[list, ...] = tuple([] for _ in range(9))
-        self._add = tuple(c.append for c in self.cols)
 
     def add(self, t_s: float, tracks: Any) -> None:
-        """The samples of one telemetry's tracks at ``t_s``."""
-        a_t, a_id, a_pos, a_vel, a_cov, a_conf, a_tcpa, a_dcpa, a_enc = self._add
-        for trk in tracks:
-            a_t(t_s)
-            a_id(trk.track_id)
-            a_pos(trk.position_m)
-            a_vel(trk.velocity_mps)
-            a_cov(trk.covariance)
-            a_conf(trk.confirmed)
-            a_tcpa(trk.tcpa_s)
-            a_dcpa(trk.dcpa_m)
-            a_enc(trk.encounter)
+        """The samples of one telemetry's tracks at ``t_s`` (the fields read in C: one attrgetter per track,
+        the rows transposed by zip; only the lists keep anything)."""
+        rows = list(map(_TRACK_FIELDS, tracks))
+        if rows:
+            self.cols[0].extend([t_s] * len(rows))
+            for col, values in zip(self.cols[1:], zip(*rows, strict=True), strict=True):
+                col.extend(values)
 
     def add_to(self, tr: Trace) -> None:
         """The samples as the trace's track arrays (nothing when there are none)."""
