@@ -233,6 +233,26 @@ def test_a_crash_inside_observe_keeps_the_rows_observed_before(monkeypatch, faul
     assert not tr.gnss_position_m[123].any() and tr.own_position_m[123].any()
 
 
+def test_an_interrupt_inside_a_kernel_result_is_an_interrupt_not_a_crash(monkeypatch):
+    """Ctrl-C (or SIGTERM, which the session turns into KeyboardInterrupt) that lands while a numba kernel's
+    result is boxed comes out as a SystemError caused by it; the runner raises the interrupt itself, so the
+    session stops as interrupted instead of reporting the run as crashed."""
+    observe = runner.SensorSuite.observe
+
+    def interrupted(self, i, *args):
+        obs = observe(self, i, *args)
+        if i == 50:
+            try:
+                raise KeyboardInterrupt("SIGTERM")
+            except KeyboardInterrupt as ki:
+                raise SystemError("CPUDispatcher(<function f>) returned a result with an exception set") from ki
+        return obs
+
+    monkeypatch.setattr(runner.SensorSuite, "observe", interrupted)
+    with pytest.raises(KeyboardInterrupt, match="SIGTERM"):
+        runner.simulate(_scenario(), WEATHER.load("ideal"), RADAR.load("nominal"), 11, _Hold())
+
+
 def test_a_failed_ship_step_keeps_every_step_before(monkeypatch):
     """A world error in the fused step (here the kernel is given a NaN depth at t = 20 s) ends the run with
     the rows that ran, the failed step's command included."""

@@ -266,6 +266,7 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
                 ship.raise_step_error(rud_c, rpm_c, t, d)
     except Exception as exc:  # a crash (in the stack under test or the world) keeps what ran
         dog.cancel()
+        _reraise_interrupt(exc)
         if isinstance(exc, RunTimeout):
             exc = RunTimeout(exc.limit_s, stack, where, t)
         observed = i + 1 if obs is not None and obs.t_s == t else i  # the steps whose observation was made
@@ -273,6 +274,20 @@ def simulate(scenario: Scenario, weather: Weather, radar_profile: RadarProfile, 
     finally:
         dog.cancel()
     return suite.record(_finish(tr, n, draft, scans, trk_cols, ship.record, plans))
+
+
+def _reraise_interrupt(exc: BaseException) -> None:
+    """Raise the KeyboardInterrupt (Ctrl-C, or SIGTERM through report/session.py) behind ``exc``, if any: one
+    that lands while a numba kernel's result is being boxed (its dtype is unpickled in Python) comes out as
+    a ``SystemError`` ("returned a result with an exception set") whose cause it is; it is an interrupt of
+    the session, not a crash of the run."""
+    seen = exc
+    for _ in range(8):
+        seen = seen.__cause__ or seen.__context__
+        if seen is None:
+            return
+        if isinstance(seen, KeyboardInterrupt):
+            raise seen
 
 
 class _Observed(NamedTuple):
