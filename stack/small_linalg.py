@@ -69,16 +69,9 @@ def matmul_to(A, B, C):  # pragma: no cover - jit
 
 @njit(cache=True)
 def matmul_bt_to(A, B, C):  # pragma: no cover - jit
-    """``C[:] = A @ B.T`` (any layouts; ``C`` overlaps neither), as :func:`matmul_to` (BLAS' chain does not
-    depend on the operands' layout)."""
-    n, k = A.shape
-    m = B.shape[0]
-    for i in range(n):
-        for j in range(m):
-            acc = 0.0
-            for p in range(k):
-                acc = fma(A[i, p], B[j, p], acc)
-            C[i, j] = acc
+    """``C[:] = A @ B.T`` (any layouts; ``C`` overlaps neither): :func:`matmul_to` of the transposed view
+    (BLAS' chain does not depend on the operands' layout)."""
+    matmul_to(A, B.T, C)
 
 
 @njit(cache=True)
