@@ -119,17 +119,8 @@ def joseph(I_KH, P, K, R, out, T):  # pragma: no cover - jit
     K n x m), product by product as :func:`matmul_to` / :func:`matmul_bt_to` and the sum entry by entry, with the
     scratch ``T`` (n x (n + m)) instead of five temporaries. ``out`` and ``T`` overlap no operand."""
     n, m = K.shape
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for p in range(n):
-                acc = fma(I_KH[i, p], P[p, j], acc)
-            T[i, j] = acc
-        for j in range(m):
-            acc = 0.0
-            for p in range(m):
-                acc = fma(K[i, p], R[p, j], acc)
-            T[i, n + j] = acc
+    matmul_to(I_KH, P, T[:, :n])  # I_KH @ P
+    matmul_to(K, R, T[:, n:n + m])  # K @ R
     for i in range(n):
         for j in range(n):
             a = 0.0

@@ -80,11 +80,23 @@ def kf_update(x, P, z, R, H):  # pragma: no cover - jit
             S[i, j] = S[i, j] + R[i, j]  # H @ PHT + R
     inv_to(S, Si, LU, np.empty(m, np.int64))
     matmul_to(PHT, Si, K)  # PHT @ solve(S, I)
+    _minus_kh(K, H, I_KH, T)
+    return _updated(x, P, K, y, R, I_KH, T)
+
+
+@njit(cache=True)
+def _minus_kh(K, H, I_KH, T):  # pragma: no cover - jit
+    """``I_KH[:] = I - K @ H`` (4 x 4), the product in ``T[:, :4]``."""
     KH = T[:, :4]
     matmul_to(K, H, KH)
     for i in range(4):
         for j in range(4):
             I_KH[i, j] = _I4[i, j] - KH[i, j]
+
+
+@njit(cache=True)
+def _updated(x, P, K, y, R, I_KH, T):  # pragma: no cover - jit
+    """The updated state ``x + K @ y`` and the Joseph-form covariance (new arrays; ``T`` the scratch)."""
     xo = np.empty(4)
     matvec_to(K, y, xo)
     for i in range(4):
@@ -137,18 +149,8 @@ def _kf_update_selected(x, P, z, R, m):  # pragma: no cover - jit
             for j in range(4):
                 I_KH[i, j] = _I4[i, j] - K[i, j] if j < m else _I4[i, j]  # I - K H
     else:
-        KH = T[:, :4]
-        matmul_to(K, _HP if m == 2 else _I4, KH)
-        for i in range(4):
-            for j in range(4):
-                I_KH[i, j] = _I4[i, j] - KH[i, j]
-    xo = np.empty(4)
-    matvec_to(K, y, xo)
-    for i in range(4):
-        xo[i] = x[i] + xo[i]  # x + K y
-    Po = np.empty((4, 4))
-    joseph(I_KH, P, K, R, Po, T)
-    return xo, Po
+        _minus_kh(K, _HP if m == 2 else _I4, I_KH, T)
+    return _updated(x, P, K, y, R, I_KH, T)
 
 
 @njit(cache=True)
