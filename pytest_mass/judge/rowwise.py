@@ -15,17 +15,18 @@ from __future__ import annotations
 import numpy as np
 
 
-def _columns(v: np.ndarray, ndim: int = 2) -> np.ndarray:
+def _columns(v: np.ndarray, stacked: bool = False) -> np.ndarray:
+    """``v`` as an (N, k) array with k >= 1 (``stacked``: (..., N, k) too)."""
     a = np.asarray(v)
-    if a.ndim < 2 or (ndim == 2 and a.ndim != 2) or a.shape[-1] == 0:
-        raise ValueError(f"expected an (N, k) array with k >= 1{' (or more axes before k)' if ndim != 2 else ''}, "
-                         f"got shape {a.shape}")
+    if a.ndim < 2 or (a.ndim > 2 and not stacked) or a.shape[-1] == 0:
+        more = " (or more axes before k)" if stacked else ""
+        raise ValueError(f"expected an (N, k) array with k >= 1{more}, got shape {a.shape}")
     return a
 
 
 def row_norm(v: np.ndarray) -> np.ndarray:
     """``np.linalg.norm(v, axis=-1)`` of an (..., k) float array (e.g. (N, 2) or (K, N, 2)), bit for bit."""
-    a = _columns(np.asarray(v, dtype=np.float64), ndim=0)
+    a = _columns(np.asarray(v, dtype=np.float64), stacked=True)
     # ||v_i|| = sqrt(sum_j v_ij^2), summed left to right as NumPy's reduce over a short axis does
     s = a[..., 0] * a[..., 0]
     for j in range(1, a.shape[-1]):

@@ -83,20 +83,22 @@ def log_style(rec: rr.RecordingStream, entity: str, build: Callable[..., Any], *
 def _style_key(build: Callable[..., Any], fields: dict[str, Any]) -> tuple | None:
     """A hashable key of a style's values (types included: 1 and 1.0 are different Arrow data), or
     None for values it does not know (that style is then converted every time)."""
-    def frozen(v: Any) -> Any:
-        if isinstance(v, (list, tuple)):
-            return (type(v).__name__, *(frozen(x) for x in v))
-        if isinstance(v, np.ndarray):
-            return ("ndarray", v.dtype.str, v.shape, v.tobytes())
-        if v is None or isinstance(v, (str, bool, int, float, np.generic)):
-            return (type(v).__name__, v)
-        raise TypeError(type(v).__name__)
-
     try:
         return (getattr(build, "__module__", None), getattr(build, "__qualname__", repr(build)),
-                *((k, frozen(v)) for k, v in sorted(fields.items())))
+                *((k, _frozen(v)) for k, v in sorted(fields.items())))
     except TypeError:
         return None
+
+
+def _frozen(v: Any) -> Any:
+    """A hashable form of one style value, with its type (raises TypeError for other values)."""
+    if isinstance(v, (list, tuple)):
+        return (type(v).__name__, *(_frozen(x) for x in v))
+    if isinstance(v, np.ndarray):
+        return ("ndarray", v.dtype.str, v.shape, v.tobytes())
+    if v is None or isinstance(v, (str, bool, int, float, np.generic)):
+        return (type(v).__name__, v)
+    raise TypeError(type(v).__name__)
 
 
 def held_rows(values: np.ndarray) -> np.ndarray:

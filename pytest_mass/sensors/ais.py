@@ -265,12 +265,6 @@ class AisSimulator:
                            courses_rad)
         return self.deliver(t)
 
-    @property
-    def schedule_due_s(self) -> float:
-        """Time of the next schedule check; before it :meth:`step` only hands out pending reports
-        (:meth:`deliver`, which needs none of the targets' states)."""
-        return self._earliest_s
-
     def deliver(self, t_s: float) -> list[AisReception]:
         """The pending reports received by ``t_s``, in order of reception time (no schedule check)."""
         t = float(t_s)
