@@ -37,10 +37,11 @@ from pytest_mass.interfaces import AisReport, RadarDetections, TrackReport
 from .fusion import Tracker
 from .kalman import cv_matrices
 from .scan_kernels import ais_pairs, is_matching
-from .situation_kernels import CV_EXPONENTS, ais_associate, ais_states, fuse_picture, fuse_rest
+from .situation_kernels import CV_EXPONENTS, ais_associate, ais_states, fuse_rest, fuse_scene, scene
 
 KN_MPS = 1852.0 / 3600.0
 _H_FULL = np.eye(4)
+_NO_VIEW = np.zeros(10)  # fuse_scene's view when no scene is asked for (its scene is then not used)
 
 
 @dataclass(slots=True)
@@ -152,6 +153,7 @@ class AisFusion:
     _last_tick_s: float = -math.inf
     states: tuple[np.ndarray, np.ndarray] = field(default_factory=lambda: (np.zeros((0, 4)), np.zeros((0, 4, 4))))
     _states_of: list[FusedTrack] | None = None  # the track list ``states`` belongs to
+    scene: np.ndarray | None = None  # situation_kernels.scene of the picture (fuse with a view), else None
 
     def ingest(self, reports: Iterable[AisReport]) -> None:
         """Take the AIS reports of a step (the newest per MMSI wins)."""
@@ -172,18 +174,22 @@ class AisFusion:
         self._last_tick_s = t_s
         return True
 
-    def fuse(self, tracker: Tracker, t_s: float) -> list[FusedTrack]:
+    def fuse(self, tracker: Tracker, t_s: float, view: np.ndarray | None = None) -> list[FusedTrack]:
         """Associate, fuse new AIS reports into their radar tracks, and return the fused confirmed tracks; their
-        states and covariances as two stacks (copies) in :attr:`states`.
+        states and covariances as two stacks (copies) in :attr:`states`; with the own-ship ``view`` (10,) =
+        (east, north, route ve, route vn, ve, vn, course, horizon, head-on sector, overtaking aspect), also their
+        ``situation_kernels.scene`` in :attr:`scene` (else None).
 
         The numbers are those of the NumPy form of session 5 (``tests/test_situation_kernels.py``): the AIS
         targets' states dead-reckoned (:meth:`AisTarget.state`) and GNN-associated to the confirmed radar tracks
         on the gated 4-D Mahalanobis distance, sticky ids, a fresh report fused into its radar track
         (``kalman.update_many`` with ``H = I``), the AIS-only targets an unassociated radar track stands for
-        suppressed (``suppress_m``, ``suppress_v_mps``): one kernel (``situation_kernels.fuse_picture``) unless the
+        suppressed (``suppress_m``, ``suppress_v_mps``): one kernel (``situation_kernels.fuse_scene``) unless the
         assignment needs ``linear_sum_assignment``."""
         cfg = self.config
-        self.targets = {m: a for m, a in self.targets.items() if t_s - a.report.t_tx_s <= cfg.max_age_s}
+        max_age = cfg.max_age_s
+        if not all(t_s - a.report.t_tx_s <= max_age for a in self.targets.values()):
+            self.targets = {m: a for m, a in self.targets.items() if t_s - a.report.t_tx_s <= max_age}
         radar = tracker.confirmed()
         targets = list(self.targets.values())
         A = len(targets)
@@ -198,19 +204,40 @@ class AisFusion:
         gate = cfg.gate_chi2
         rest = (ids, tid_r, self._next_id, cfg.ais_id_base, cfg.suppress_m, cfg.suppress_v_mps)
         try:
-            status, got, X, P, lone, next_id = fuse_picture(
+            ints, X, P, sc = fuse_scene(
                 rows, float(t_s), _report_cov_rw(cfg.pos_sigma_m, cfg.vel_sigma_mps), cfg.accel_sigma_mps2**2,
-                CV_EXPONENTS, xr, Pr, 2.0 * gate, gate, _H_FULL, *rest)
+                CV_EXPONENTS, xr, Pr, 2.0 * gate, gate, _H_FULL, *rest, _NO_VIEW if view is None else view)
+            status = int(ints[0])
         except np.linalg.LinAlgError:  # a singular S: no association (as NumPy's solve of the former form)
             status = 3
         if status:
             pair, xs, Ps = self._assign(rows, t_s, xr, Pr, status)
             got, X, P, lone, next_id = fuse_rest(xr, Pr, xs, Ps, _H_FULL, np.array(pair, np.int64).reshape(A), *rest)
+            got, lone = got.tolist(), lone.tolist()
+            sc = None if view is None else scene(X, P, *view.tolist())
+        else:
+            head = ints.tolist()  # status, next_id, the number of radar-only tracks, the (A, 4) rows, those tracks
+            next_id = head[1]
+            got = [head[i:i + 4] for i in range(3, 3 + 4 * A, 4)]
+            lone = head[3 + 4 * A:]
+            sc = None if view is None else sc
         self._next_id = next_id
+        self.tracks = out = self._picture(targets, radar, got, lone, xr, Pr, X, P)
+        self.states = (X, P)
+        self.scene = sc
+        self._states_of = out
+        return out
+
+    @staticmethod
+    def _picture(targets: list[AisTarget], radar: list, got: list, lone: list, xr: np.ndarray,  # noqa: N803
+                 Pr: np.ndarray, X: np.ndarray, P: np.ndarray) -> list[FusedTrack]:
+        """The fused track list from the kernel's rows ``got`` (radar index, track id, radar id, flags) and the
+        radar-only indices ``lone``: the targets with a radar track, the shown AIS-only targets, the radar-only
+        tracks (rows of ``X``, ``P`` in that order); a fresh report's radar track takes its update."""
         out: list[FusedTrack] = []
         alone: list[AisTarget] = []
         n = 0
-        for a, (j, tid, rid, flag) in zip(targets, got.tolist(), strict=True):
+        for a, (j, tid, rid, flag) in zip(targets, got, strict=True):
             a.track_id, a.radar_id = tid, rid
             if j >= 0:
                 trk = radar[j]
@@ -224,13 +251,10 @@ class AisFusion:
         for a in alone:
             out.append(FusedTrack(a.track_id, X[n], P[n], a.n_reports, "ais", a.mmsi))
             n += 1
-        for j in lone.tolist():
+        for j in lone:
             trk = radar[j]
             out.append(FusedTrack(trk.track_id, X[n], P[n], trk.hits, "radar"))
             n += 1
-        self.tracks = out
-        self.states = (X, P)
-        self._states_of = out
         return out
 
     def _new_id(self) -> int:

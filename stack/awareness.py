@@ -42,7 +42,7 @@ import numpy as np
 
 from pytest_mass.interfaces import wrap_angle
 
-from .situation_kernels import cpa_picture
+from .situation_kernels import N_SCENE, S_CLS, S_GEO, S_SIGMA, scene
 
 
 def cpa(p_rel_m: tuple[float, float], w_rel_mps: tuple[float, float]) -> tuple[float, float]:
@@ -223,25 +223,29 @@ class Awareness:
     def update(self, tracks: list, own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float],
                own_course_rad: float, horizon_s: float = math.inf,
                own_vel_mps: tuple[float, float] | None = None,
-               states: tuple[np.ndarray, np.ndarray] | None = None) -> dict[int, TrackAssessment]:
+               states: tuple[np.ndarray, np.ndarray] | None = None,
+               scene_rows: np.ndarray | None = None) -> dict[int, TrackAssessment]:
         """Assess every confirmed track against the route velocity; returns the assessments by id.
 
         ``tracks`` are :class:`pytest_mass_baseline.fusion.Track` objects (``.track_id``, ``.x``, ``.P``).
         ``horizon_s`` is the time left to the goal: a CPA after it is judged by the distance at the
         horizon (the voyage ends at the goal). ``own_vel_mps``: the actual own velocity, for
-        ``tcpa_now_s`` (default: the route velocity). ``states``: the tracks' :func:`stack_states`, if known.
+        ``tcpa_now_s`` (default: the route velocity). ``states``: the tracks' :func:`stack_states`, if known;
+        ``scene_rows``: their ``situation_kernels.scene`` for this view (:func:`view`), if known.
         """
         cfg = self.config
         tracks = list(tracks)
-        geo, sigma = self._geometry(tracks, own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps,
-                                    states)
+        if scene_rows is None:
+            scene_rows = self._scene(tracks, own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps,
+                                     states)
+        cols = scene_rows.tolist()
         seen = {trk.track_id for trk in tracks}
         state, get = self.state, self.state.get
         k_sigma, min_hits, max_range, t_max, d_safe = cfg.k_sigma, cfg.min_hits, cfg.max_range_m, cfg.t_max_s, \
             cfg.d_safe_m
         t_urgent, d_release = cfg.t_urgent_s, cfg.d_release_m
-        for trk, (tcpa, dcpa, rng, rdot, beta, tcpa_now, dcpa_now, d_eff, _), c, sig in zip(tracks, *geo, sigma,
-                                                                                        strict=True):
+        for trk, tcpa, dcpa, rng, rdot, beta, tcpa_now, dcpa_now, d_eff, c, sig in zip(
+                tracks, *cols[S_GEO:S_GEO + 8], cols[S_CLS], cols[S_SIGMA], strict=True):
             tid = trk.track_id
             a = get(tid)
             if a is None:
@@ -259,7 +263,7 @@ class Awareness:
                 arm = mature and rng < max_range and 0.0 < tcpa < t_max and (
                     upper < d_safe or (tcpa < t_urgent and lower < d_safe))
                 a.on_count = a.on_count + 1 if arm else 0
-                geometry = GEOMETRIES[c]
+                geometry = GEOMETRIES[int(c)]
                 a.encounter = geometry if (tcpa > 0.0 and lower < d_release) else "none"
                 if a.on_count >= cfg.k_on:
                     a.active = True
@@ -289,6 +293,17 @@ class Awareness:
         return out
 
     @staticmethod
+    def _scene(tracks: list, own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float],
+               own_course_rad: float, horizon_s: float, own_vel_mps: tuple[float, float] | None,
+               states: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+        """The tracks' ``situation_kernels.scene`` (N_SCENE, N): :meth:`_geometry`'s numbers as rows."""
+        if not tracks:
+            return np.empty((N_SCENE, 0))
+        X, P = stack_states(tracks) if states is None else states
+        return scene(np.ascontiguousarray(X, float), np.ascontiguousarray(P, float),
+                     *view(own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps).tolist())
+
+    @staticmethod
     def _geometry(tracks: list, own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float],
                   own_course_rad: float, horizon_s: float, own_vel_mps: tuple[float, float] | None,
                   states: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[tuple[list, list], list[float]]:
@@ -296,14 +311,17 @@ class Awareness:
         sigma_DCPA: :func:`cpa_with_sigma` with the route velocity, :func:`cpa` with the actual one (default: the
         route velocity), the horizon distance and :func:`classify_encounter`, the same numbers as those calls
         (``situation_kernels.cpa_picture``: ``scan_kernels.cpa_geometry``, the variance ``g' P g`` by the same BLAS
-        calls, ``scan_kernels.cpa_sigma``)."""
-        if not tracks:
-            return ([], []), []
-        X, P = stack_states(tracks) if states is None else states
-        ve, vn = own_vel_mps if own_vel_mps is not None else route_vel_mps
-        # var_m = g_m' P g_m (cpa_with_sigma's g_m @ P @ g_m: gemv, then dot, per track), in the kernel
-        out, cls, sig = cpa_picture(np.ascontiguousarray(X, float), np.ascontiguousarray(P, float),
-                                    float(own_pos_m[0]), float(own_pos_m[1]), float(route_vel_mps[0]),
-                                    float(route_vel_mps[1]), float(ve), float(vn), float(own_course_rad),
-                                    float(horizon_s), _HEAD_ON_RAD, _OVERTAKING_RAD)
-        return (out.tolist(), cls.tolist()), sig.tolist()
+        calls, ``scan_kernels.cpa_sigma``; :meth:`_scene` as lists)."""
+        cols = Awareness._scene(tracks, own_pos_m, route_vel_mps, own_course_rad, horizon_s, own_vel_mps,
+                                states).tolist()
+        rows = [list(r) for r in zip(*cols[S_GEO:S_GEO + 9], strict=True)]
+        return (rows, [int(c) for c in cols[S_CLS]]), cols[S_SIGMA]
+
+
+def view(own_pos_m: tuple[float, float], route_vel_mps: tuple[float, float], own_course_rad: float,
+         horizon_s: float = math.inf, own_vel_mps: tuple[float, float] | None = None) -> np.ndarray:
+    """The own-ship view of ``situation_kernels.scene`` (the scalars after ``X``, ``P``), as ``AisFusion.fuse``
+    takes it: (east, north, route ve, route vn, ve, vn, course, horizon, head-on sector, overtaking aspect)."""
+    ve, vn = own_vel_mps if own_vel_mps is not None else route_vel_mps
+    return np.array((own_pos_m[0], own_pos_m[1], route_vel_mps[0], route_vel_mps[1], ve, vn, own_course_rad,
+                     horizon_s, _HEAD_ON_RAD, _OVERTAKING_RAD), float)

@@ -25,7 +25,7 @@ from pytest_mass.interfaces import (
 )
 
 from .ais_fusion import AisFusion, AisFusionConfig, empty_scan
-from .awareness import Awareness, AwarenessConfig
+from .awareness import Awareness, AwarenessConfig, view
 from .cdca import CDCAConfig, Obstacle, VelocityObstacleCDCA
 from .control import HeadingAutopilot, HeadingAutopilotConfig, SpeedController, SpeedControllerConfig
 from .fusion import Tracker, TrackerConfig
@@ -45,8 +45,8 @@ from .perstep import (
 from .perstep import control as kernel_control
 from .perstep import step as kernel_step
 from .planning import GlobalPlanner, segment_free
-from .scan_kernels import track_polar
-from .visibility import VisibilityConfig, VisibilityEstimator, rule19_encounter
+from .situation_kernels import S_BRG, S_RNG, S_SIG
+from .visibility import STAND_ON, VisibilityConfig, VisibilityEstimator, rule19_encounter
 
 _EMPTY = np.zeros((0, 2))
 
@@ -408,25 +408,33 @@ class BaselineStack:
         pos = (own.east_m, own.north_m)
         chi_r = self._route_course(pos)
         route_vel = (self.cruise_mps * math.sin(chi_r), self.cruise_mps * math.cos(chi_r))
-        confirmed = self.fusion.fuse(self.tracker, obs.t_s)  # radar tracks fused with AIS, AIS-only tracks
-        states = self.fusion.states  # their x and P as stacks (copies), for the visibility, awareness and CDCA
-        polar = track_polar(*states, pos[0], pos[1])  # position sigma, range, bearing
-        restricted = self.visibility.update(obs.t_s, confirmed, pos, polar)
         horizon = math.hypot(self.goal[0] - pos[0], self.goal[1] - pos[1]) / max(self.cruise_mps, 0.5) \
             + self.config.goal_horizon_margin_s
-        state = self.awareness.update(confirmed, pos, route_vel, own.heading_rad, horizon, (ve, vn), states)
-        # an active track lost (not passed) keeps CA on for a while
-        active_now = {tid for tid, a in state.items() if a.active}
-        for tid in self._active_ids - set(state):
+        # radar tracks fused with AIS, AIS-only tracks; their x and P as stacks (copies) and, for the visibility,
+        # awareness and CDCA, their scene from here (position sigma, range, bearing, CPA geometry) in the same call
+        confirmed = self.fusion.fuse(self.tracker, obs.t_s, view(pos, route_vel, own.heading_rad, horizon, (ve, vn)))
+        states, scene = self.fusion.states, self.fusion.scene
+        polar = (scene[S_SIG], scene[S_RNG], scene[S_BRG])
+        restricted = self.visibility.update(obs.t_s, confirmed, pos, polar)
+        state = self.awareness.update(confirmed, pos, route_vel, own.heading_rad, horizon, (ve, vn), states, scene)
+        # an active track lost (not passed) keeps CA on for a while; the reports' assessments
+        active_now: set[int] = set()
+        last_tcpa: dict[int, float] = {}
+        ass: dict[int, tuple[float, float, float, str]] = {}
+        for tid, a in state.items():
+            if a.active:
+                active_now.add(tid)
+            last_tcpa[tid] = a.tcpa_s
+            enc = a.encounter  # rule19_encounter(a.encounter, restricted)
+            ass[tid] = (a.tcpa_s, a.dcpa_m, a.dcpa_sigma_m,
+                        "restricted_visibility" if restricted and enc in STAND_ON else enc)
+        for tid in self._active_ids - last_tcpa.keys():
             if self._last_tcpa.get(tid, -1.0) > 0.0:
                 self.hold_until_s = obs.t_s + self.config.lost_track_hold_s
         self._active_ids = active_now
-        self._last_tcpa = {tid: a.tcpa_s for tid, a in state.items()}
+        self._last_tcpa = last_tcpa
         was_active = self.ca_active
         self.ca_active = self.awareness.ca_active or obs.t_s < self.hold_until_s
-        # reports
-        ass = {tid: (a.tcpa_s, a.dcpa_m, a.dcpa_sigma_m, rule19_encounter(a.encounter, restricted))
-               for tid, a in state.items()}
         self.tracks = self.fusion.reports(self.tracker, ass)
         self.tracks_updated = True
         # CDCA at the scan rate

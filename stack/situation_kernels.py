@@ -25,7 +25,7 @@ from numba import njit
 
 from pytest_mass import interfaces
 
-from .scan_kernels import ais_pairs, cpa_geometry, cpa_sigma, drop_stale_cache, py_hypot, wrap
+from .scan_kernels import ais_pairs, cpa_geometry, cpa_sigma, drop_stale_cache, py_hypot, track_polar, wrap
 from .small_linalg import dot, inv, joseph, matmul, matmul_bt, matmul_bt_to, matvec, solve_to, vecmat
 
 drop_stale_cache(__file__, interfaces.__file__, str(Path(__file__).with_name("scan_kernels.py")),
@@ -345,3 +345,50 @@ def sighted(rng, brg, sb, sr, gate, lo, hi):  # pragma: no cover - jit
                     out[k] = True
                     break
     return out
+
+
+# ------------------------------------------------------------------------------------------- one call per scan
+# the rows of scene()'s (N_SCENE, N) result: track_polar's three, cpa_picture's (N, 9) geometry, class, sigma
+S_SIG, S_RNG, S_BRG, S_GEO, S_CLS, S_SIGMA, N_SCENE = 0, 1, 2, 3, 12, 13, 14
+
+
+@njit(cache=True)
+def scene(X, P, ope, opn, rve, rvn, ve, vn, course, horizon, head_on, overtaking):  # pragma: no cover - jit
+    """``scan_kernels.track_polar`` and :func:`cpa_picture` of the tracks ``X`` (N, 4), ``P`` (N, 4, 4) in one call
+    (the same functions, so the same numbers) as one (:data:`N_SCENE`, N) array: the rows :data:`S_SIG`,
+    :data:`S_RNG`, :data:`S_BRG` (position sigma, range, bearing), the nine geometry rows from :data:`S_GEO`, the
+    class index (as a float) and sigma_DCPA."""
+    sig, rng, brg = track_polar(X, P, ope, opn)
+    geo, cls, sigma = cpa_picture(X, P, ope, opn, rve, rvn, ve, vn, course, horizon, head_on, overtaking)
+    N = X.shape[0]
+    out = np.empty((N_SCENE, N))
+    for k in range(N):
+        out[S_SIG, k], out[S_RNG, k], out[S_BRG, k] = sig[k], rng[k], brg[k]
+        for j in range(9):
+            out[S_GEO + j, k] = geo[k, j]
+        out[S_CLS, k], out[S_SIGMA, k] = cls[k], sigma[k]
+    return out
+
+
+@njit(cache=True)
+def fuse_scene(rows, t_s, P0, q, expo, xr, Pr, bound, gate, H, ids, tid_r, next_id, base, d_max, v_max,
+               view):  # pragma: no cover - jit
+    """:func:`fuse_picture` and, where it fused (status 0), the :func:`scene` of its picture from the own-ship
+    ``view`` (8,) = (east, north, route ve, route vn, ve, vn, course, horizon) with the class sectors ``view[8:10]``,
+    as four arrays (ten fewer than the three calls): the ints (status, next_id, the number of radar-only tracks,
+    :func:`fuse_rest`'s (A, 4) rows flat, the radar-only indices), the picture's X (N, 4) and P (N, 4, 4), and
+    the scene (no columns unless status 0)."""
+    status, got, X, P, lone, nid = fuse_picture(rows, t_s, P0, q, expo, xr, Pr, bound, gate, H, ids, tid_r,
+                                                next_id, base, d_max, v_max)
+    A, n_lone = got.shape[0], lone.shape[0]
+    ints = np.empty(3 + 4 * A + n_lone, np.int64)
+    ints[0], ints[1], ints[2] = status, nid, n_lone
+    for k in range(A):
+        for j in range(4):
+            ints[3 + 4 * k + j] = got[k, j]
+    for k in range(n_lone):
+        ints[3 + 4 * A + k] = lone[k]
+    if status != 0:
+        return ints, X, P, np.empty((N_SCENE, 0))
+    sc = scene(X, P, view[0], view[1], view[2], view[3], view[4], view[5], view[6], view[7], view[8], view[9])
+    return ints, X, P, sc

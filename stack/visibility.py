@@ -97,14 +97,16 @@ class VisibilityEstimator:
                                 np.array([trk.P for trk in tracks], float).reshape(-1, 4, 4), own_m[0], own_m[1])
         # (track id, range, bearing) of the tracks precise enough: sqrt(max(P00, P11)) <= max_track_sigma_m
         sig, rng_m, brg = polar
-        keep = np.flatnonzero(~(sig > cfg.max_track_sigma_m))
-        ids = [tracks[k].track_id for k in keep.tolist()]
-        rngs = rng_m[keep]
-        hits = self._match(rngs, brg[keep]).tolist() if ids and self._sightings else [False] * len(ids)
+        max_sigma = cfg.max_track_sigma_m
+        keep = [k for k, s in enumerate(sig.tolist()) if not s > max_sigma]
+        ids = [tracks[k].track_id for k in keep]
+        rng_all = rng_m.tolist()
+        rngs = [rng_all[k] for k in keep]
+        hits = self._match(np.array(rngs, float), brg[keep]).tolist() if ids and self._sightings else [False] * len(ids)
         inside: set[int] = set()
         seen_now: list[tuple[int, float]] = []
         misses: list[tuple[int, float]] = []
-        for tid, rng, hit in zip(ids, rngs.tolist(), hits, strict=True):
+        for tid, rng, hit in zip(ids, rngs, hits, strict=True):
             if hit:
                 self._last_seen[tid] = t_s
                 seen_now.append((tid, rng))

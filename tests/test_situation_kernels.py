@@ -272,11 +272,13 @@ def test_fuse_equals_the_former_fusion_step_by_step(seed: int) -> None:
                                      confirmed=bool(rng.random() < 0.9)))
                 next_id += 1
         trk_old = copy.deepcopy(trk_new)
-        out_new = new.fuse(_Tracker(trk_new), t)
+        view = _view(rng) if seed % 2 else None
+        out_new = new.fuse(_Tracker(trk_new), t, view)
         out_old = old.fuse(_Tracker(trk_old), t)
         assert _fused_rows(out_new) == _fused_rows(out_old)
         assert all(_same(a.kf.x, b.kf.x) and _same(a.kf.P, b.kf.P) for a, b in zip(trk_new, trk_old, strict=True))
         X, P = new.states
+        assert new.scene is None if view is None else _same(new.scene, _scene_former(X, P, view))
         assert _same(X, np.array([f.x for f in out_old], float).reshape(-1, 4))
         assert _same(P, np.array([f.P for f in out_old], float).reshape(-1, 4, 4))
         reps_new = new.reports(_Reporter(), {})
@@ -312,10 +314,32 @@ def test_fuse_with_a_non_finite_candidate_takes_the_numpy_form() -> None:
         x = np.array([500.0 * m + 3.0, 103.0, 3.6, 3.6])
         tracks.append(Track(m + 1, KalmanCV(x, P), 10.0, hits=9, confirmed=True))
     tracks_old = copy.deepcopy(tracks)
-    out_new = new.fuse(_Tracker(tracks), 10.0)
+    view = _view(rng)
+    out_new = new.fuse(_Tracker(tracks), 10.0, view)
     out_old = old.fuse(_Tracker(tracks_old), 10.0)
     assert _fused_rows(out_new) == _fused_rows(out_old)
     assert {f.source for f in out_new} >= {"radar+ais"}
+    assert _same(new.scene, _scene_former(*new.states, view))
+
+
+def _view(rng: np.random.Generator) -> np.ndarray:
+    """A random own-ship view of ``situation_kernels.scene`` (awareness.view's layout)."""
+    from pytest_mass_baseline.awareness import view
+
+    return view((float(rng.uniform(-1e3, 1e3)), float(rng.uniform(-1e3, 1e3))),
+                (float(rng.normal(0, 5)), float(rng.normal(0, 5))), float(rng.uniform(-4, 4)),
+                float(rng.choice([math.inf, 300.0])), (float(rng.normal(0, 5)), float(rng.normal(0, 5))))
+
+
+def _scene_former(X: np.ndarray, P: np.ndarray, view: np.ndarray) -> np.ndarray:  # noqa: N803
+    """The scene as the scan glue of session 7 had it: ``track_polar`` and ``cpa_picture``, separate calls."""
+    from pytest_mass_baseline.scan_kernels import track_polar
+    from pytest_mass_baseline.situation_kernels import cpa_picture
+
+    v = view.tolist()
+    sig, rng_m, brg = track_polar(X, P, v[0], v[1])
+    geo, cls, sigma = cpa_picture(np.ascontiguousarray(X), np.ascontiguousarray(P), *v)
+    return np.vstack((sig, rng_m, brg, geo.T, cls.astype(float), sigma))
 
 
 # ------------------------------------------------------------------------------------------- awareness, visibility

@@ -101,7 +101,7 @@ def test_every_awareness_update_of_a_run_equals_the_former_one(case: str, weathe
     def update(self: Awareness, *args, **kwargs) -> dict[int, TrackAssessment]:
         old = _FormerAwareness(self.config)
         old.state = copy.deepcopy(self.state)
-        want = _FormerAwareness.update(old, *args, **kwargs)
+        want = _FormerAwareness.update(old, *args[:7], **kwargs)  # without the scene (it computes its own)
         got = new_update(self, *args, **kwargs)
         assert _fields(got) == _fields(want)
         assert _fields(self.state) == _fields(old.state)
