@@ -24,6 +24,13 @@ def test_strips2d_is_rerun_s_own_line_strip_array(shape: tuple[int, int, int]) -
     assert strips2d(strips).equals(LineStrip2DBatch(strips).as_arrow_array())
 
 
+@pytest.mark.parametrize("lengths", [[5, 1, 17], [2], [], [3, 0, 4]])
+def test_strips2d_of_a_sequence_is_rerun_s_own_line_strip_array(lengths: list[int]) -> None:
+    rng = np.random.default_rng(len(lengths))
+    strips = [rng.normal(size=(n, 2)) * 1e4 for n in lengths]
+    assert strips2d(strips).equals(LineStrip2DBatch(strips).as_arrow_array())
+
+
 def test_strips2d_refuses_other_shapes() -> None:
     with pytest.raises(ValueError, match=r"\(N, P, 2\)"):
         strips2d(np.zeros((4, 3)))

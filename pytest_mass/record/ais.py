@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
+from pytest_mass.record.arrow import columns
 from pytest_mass.record.columns import entity_part, log_grouped_points, log_style, send
 from pytest_mass.trace import Trace
 
@@ -41,7 +42,7 @@ def log_ais(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
         log_style(rec, entity, rr.StateConfiguration, values=list(FAULT_STATES), labels=["ok", f"{kind} {target}".strip()],
                   colors=list(FAULT_STATES.values()))
         times, states = ([t0, start, end], ["ok", "fault", "ok"]) if start > t0 else ([start, end], ["fault", "ok"])
-        send(rec, entity, np.array(times, np.float64), rr.StateChange.columns(state=states))
+        send(rec, entity, np.array(times, np.float64), columns(rr.StateChange, state=states))
     restricted = np.asarray(trace.stack_restricted_visibility, bool)
     if len(restricted) == len(t) and len(t):
         change = np.flatnonzero(np.r_[True, restricted[1:] != restricted[:-1]])
@@ -49,4 +50,4 @@ def log_ais(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
                   labels=["stack: good visibility", "stack: restricted visibility"],
                   colors=list(VISIBILITY_STATES.values()))
         send(rec, "/stack/visibility/restricted", t[change],
-             rr.StateChange.columns(state=np.where(restricted[change], "restricted", "good").tolist()))
+             columns(rr.StateChange, state=np.where(restricted[change], "restricted", "good").tolist()))

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
+from pytest_mass.record.arrow import columns
 from pytest_mass.record.columns import entity_part, send
 
 ENTITY = "/report/colreg"
@@ -48,4 +49,4 @@ def log_colreg(rec: rr.RecordingStream, verdicts: Mapping[str, Mapping[str, Any]
     """One text-log row per target under ``/report/colreg/<id>`` at its breach (or role) time."""
     for t, tid, level, text in colreg_entries(verdicts or {}):
         send(rec, f"{ENTITY}/{entity_part(tid)}", np.array([t]),
-             rr.TextLog.columns(text=[text], level=[level]))
+             columns(rr.TextLog, text=[text], level=[level]))

@@ -1,32 +1,32 @@
 """Bulk logging on the ``sim_time`` timeline: the helpers every entity logger uses.
 
-Every time series goes out in one :meth:`rerun.RecordingStream.send_columns` call per entity (all
-of that entity's components in the same call, so an entity's row count is its number of time
-samples); never one ``log()`` per step.
+Every time series goes out as one chunk per entity (all of that entity's components in the same
+chunk, so an entity's row count is its number of time samples; :func:`send`, rerun's
+``send_columns`` without its objects, see ``record/arrow.py``); never one ``log()`` per step.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
 import pyarrow as pa
 import rerun as rr
-import rerun_bindings
 
 from pytest_mass.judge.rowwise import rows_all, rows_any
+from pytest_mass.record.arrow import Column, columns, log_message, message_arrays, send_chunk
 
 TIMELINE = "sim_time"
 """The duration timeline of every recording (seconds since the start of the run)."""
 
 
-def send(rec: rr.RecordingStream, entity: str, times_s: np.ndarray, columns: Iterable[Any]) -> None:
-    """One ``send_columns`` call: one chunk, ``len(times_s)`` rows."""
+def send(rec: rr.RecordingStream, entity: str, times_s: np.ndarray, cols: Iterable[Column]) -> None:
+    """One chunk of ``len(times_s)`` rows on the ``sim_time`` timeline (nothing for no rows); ``cols``
+    from :func:`~pytest_mass.record.arrow.columns`."""
     if len(times_s) == 0:
         return
-    rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=np.asarray(times_s, np.float64))],
-                     columns=list(columns))
+    send_chunk(rec, entity, TIMELINE, np.asarray(times_s, np.float64), cols)
 
 
 def log_scalars(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: np.ndarray, *, name: str,
@@ -52,7 +52,7 @@ def log_series(rec: rr.RecordingStream, entity: str, t: np.ndarray, values: list
         v[~finite] = np.nan
         t, v = t[keep], v[keep]
     log_style(rec, entity, rr.SeriesLines, names=names, colors=colors)
-    send(rec, entity, t, rr.Scalars.columns(scalars=v))
+    send(rec, entity, t, columns(rr.Scalars, scalars=v))
 
 
 STYLE_CACHE_SIZE = 4096
@@ -71,13 +71,12 @@ def log_style(rec: rr.RecordingStream, entity: str, build: Callable[..., Any], *
     key = _style_key(build, fields)
     comps = None if key is None else _STYLES.get(key)
     if comps is None:
-        comps = {b.component_descriptor(): b.as_arrow_array() for b in build(**fields).as_component_batches()}
-        comps = {d: a for d, a in comps.items() if a is not None}
+        comps = message_arrays(build(**fields))
         if key is not None:
             if len(_STYLES) >= STYLE_CACHE_SIZE:
                 _STYLES.clear()
             _STYLES[key] = comps
-    rerun_bindings.log_arrow_msg(entity, components=comps, static_=True, recording=rec.to_native())
+    log_message(rec, entity, comps)
 
 
 def _style_key(build: Callable[..., Any], fields: dict[str, Any]) -> tuple | None:
@@ -119,23 +118,29 @@ def log_grouped_points(rec: rr.RecordingStream, entity: str, t: np.ndarray, pos:
         return
     order = np.argsort(t, kind="stable")
     times, counts = np.unique(t[order], return_counts=True)
-    cols = rr.Points2D.columns(positions=pos[order], **{k: np.asarray(v)[order] for k, v in extra.items()})
-    send(rec, entity, times, cols.partition(lengths=counts))
+    send(rec, entity, times, columns(rr.Points2D, lengths=counts, positions=pos[order],
+                                     **{k: np.asarray(v)[order] for k, v in extra.items()}))
 
 
-def strips2d(strips: np.ndarray) -> pa.Array:
-    """(N, P, 2) polylines of P points each as rerun's ``LineStrip2D`` Arrow array: the same array
-    ``rr.LineStrips2D.columns(strips=...)`` builds from them, without its Python loop over the N
-    strips (one offset per strip; ~8 ms for a run's 1,000 hull outlines)."""
+def strips2d(strips: np.ndarray | Sequence[np.ndarray]) -> pa.Array:
+    """Polylines as rerun's ``LineStrip2D`` Arrow array: an (N, P, 2) array of N strips of P points, or
+    a sequence of (P_i, 2) arrays. The same array ``rr.LineStrips2D.columns(strips=...)`` builds from
+    them, without its Python loop over the strips (one offset per strip; ~8 ms for a run's 1,000 hull
+    outlines)."""
     from rerun.components import LineStrip2DBatch
     from rerun.encodings import Vec2DBatch
 
-    pts = np.ascontiguousarray(strips)
-    if pts.ndim != 3 or pts.shape[2] != 2:
-        raise ValueError(f"strips2d: expected an (N, P, 2) array, got shape {pts.shape}")
-    n, p = pts.shape[:2]
-    offsets = pa.array(np.arange(n + 1, dtype=np.int32) * np.int32(p))
-    return pa.ListArray.from_arrays(offsets, Vec2DBatch(pts.reshape(-1)).as_arrow_array(),
+    if isinstance(strips, np.ndarray):
+        pts = np.ascontiguousarray(strips)
+        if pts.ndim != 3 or pts.shape[2] != 2:
+            raise ValueError(f"strips2d: expected an (N, P, 2) array, got shape {pts.shape}")
+        n, p = pts.shape[:2]
+        offsets = np.arange(n + 1, dtype=np.int32) * np.int32(p)
+    else:
+        parts = [np.asarray(s).reshape(-1, 2) for s in strips]
+        pts = np.concatenate(parts) if parts else np.zeros((0, 2))
+        offsets = np.concatenate(([0], np.cumsum([len(s) for s in parts]))).astype(np.int32)
+    return pa.ListArray.from_arrays(pa.array(offsets), Vec2DBatch(pts.reshape(-1)).as_arrow_array(),
                                     type=LineStrip2DBatch._ARROW_DATATYPE)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
+from pytest_mass.record.arrow import columns, log_static
 from pytest_mass.record.columns import entity_part, log_style, send
 from pytest_mass.record.style import GLOBAL_PLAN_COLOR, OWN_COLOR, REROUTE_COLOR, TARGET_COLORS, dim
 from pytest_mass.record.world import hull_rows
@@ -36,18 +37,16 @@ def log_geo(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, origin: tuple[
     g = hull_rows(t, GEO_PERIOD_S)
     tg = t[g]
     own = ll(np.asarray(trace.own_position_m, np.float64)[g])
-    send(rec, "/geo/own_ship", tg, rr.GeoPoints.columns(positions=own))
+    send(rec, "/geo/own_ship", tg, columns(rr.GeoPoints, positions=own))
     log_style(rec, "/geo/own_ship", rr.GeoPoints.from_fields, colors=[OWN_COLOR], radii=[-5.0])
-    rec.log("/geo/own_ship/trajectory", rr.GeoLineStrings(lat_lon=[own], colors=[dim(OWN_COLOR)], radii=[-1.5]),
-            static=True)
+    log_static(rec, "/geo/own_ship/trajectory", rr.GeoLineStrings(lat_lon=[own], colors=[dim(OWN_COLOR)], radii=[-1.5]))
     for k, tid in enumerate(trace.target_ids):
         color = TARGET_COLORS[k % len(TARGET_COLORS)]
         pos = ll(np.asarray(trace.target_position_m[k], np.float64)[g])
         ent = f"/geo/targets/{entity_part(tid)}"
-        send(rec, ent, tg, rr.GeoPoints.columns(positions=pos))
+        send(rec, ent, tg, columns(rr.GeoPoints, positions=pos))
         log_style(rec, ent, rr.GeoPoints.from_fields, colors=[color], radii=[-5.0])
-        rec.log(f"{ent}/trajectory", rr.GeoLineStrings(lat_lon=[pos], colors=[dim(color)], radii=[-1.5]),
-                static=True)
+        log_static(rec, f"{ent}/trajectory", rr.GeoLineStrings(lat_lon=[pos], colors=[dim(color)], radii=[-1.5]))
     truth = np.asarray(trace.det_truth_index, np.int64)
     det_t = np.asarray(trace.det_t_s, np.float64)
     if len(det_t):
@@ -56,7 +55,7 @@ def log_geo(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, origin: tuple[
         order = np.argsort(det_t[real], kind="stable")
         times, counts = np.unique(det_t[real][order], return_counts=True)
         send(rec, "/geo/radar/detections", times,
-             rr.GeoPoints.columns(positions=det[real][order]).partition(lengths=counts))
+             columns(rr.GeoPoints, lengths=counts, positions=det[real][order]))
         log_style(rec, "/geo/radar/detections", rr.GeoPoints.from_fields, radii=[-2.0])
     for name, plans, color in (("global", trace.global_paths, GLOBAL_PLAN_COLOR),
                                ("reroute", trace.reroutes, REROUTE_COLOR)):
@@ -65,6 +64,5 @@ def log_geo(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, origin: tuple[
         plans = sorted(plans, key=lambda p: p[0])
         wps = [ll(p[1]) for p in plans]
         send(rec, f"/geo/plan/{name}", np.array([p[0] for p in plans], np.float64),
-             rr.GeoLineStrings.columns(line_strings=[w for w in wps if len(w)]).partition(
-                 lengths=[1 if len(w) else 0 for w in wps]))
+             columns(rr.GeoLineStrings, lengths=[1 if len(w) else 0 for w in wps], line_strings=[w for w in wps if len(w)]))
         log_style(rec, f"/geo/plan/{name}", rr.GeoLineStrings.from_fields, colors=[color], radii=[-2.0])

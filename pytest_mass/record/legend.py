@@ -17,6 +17,7 @@ import numpy as np
 import rerun as rr
 from PIL import Image, ImageDraw, ImageFont
 
+from pytest_mass.record.arrow import log_static
 from pytest_mass.record.style import (
     CLUTTER_COLOR,
     GLOBAL_PLAN_COLOR,
@@ -76,9 +77,8 @@ def log_legend(rec: rr.RecordingStream, bounds_m: tuple[float, float, float, flo
     png = legend_png(tuple(entries))
     scale = LEGEND_FRACTION * (e1 - e0) / WIDTH_PX * 0.96
     margin = 0.01 * (e1 - e0)
-    rec.log(LEGEND, rr.Transform3D(translation=[e0 + margin, -n1 + margin, 0.0], scale=[scale, scale, 1.0]),
-            static=True)
-    rec.log(LEGEND, rr.EncodedImage(contents=png, media_type="image/png", draw_order=50.0), static=True)
+    log_static(rec, LEGEND, rr.Transform3D(translation=[e0 + margin, -n1 + margin, 0.0], scale=[scale, scale, 1.0]))
+    log_static(rec, LEGEND, rr.EncodedImage(contents=png, media_type="image/png", draw_order=50.0))
 
 
 @lru_cache(maxsize=64)

@@ -28,6 +28,7 @@ import numpy as np
 import rerun as rr
 from PIL import Image
 
+from pytest_mass.record.arrow import log_static
 from pytest_mass.record.style import (
     COAST_COLOR,
     DEPTH_BAND_COLORS,
@@ -192,7 +193,7 @@ def log_chart(rec: rr.RecordingStream, bathymetry: tuple[np.ndarray, float, floa
     """``/map/bathymetry`` (band image) and ``/map/contours/<name>``; returns the bands for the legend."""
     logs, bands = chart_logs(bathymetry, draft_m, safe_depth_m)
     for entity, archetype in logs:
-        rec.log(entity, archetype, static=True)
+        log_static(rec, entity, archetype)
     return bands
 
 
@@ -201,7 +202,7 @@ def log_occupancy(rec: rr.RecordingStream, occupancy: OccupancyGrid) -> None:
     key = (float(occupancy.east0_m), float(occupancy.north0_m), float(occupancy.cell_m),
            float(occupancy.safe_depth_m))
     for archetype in MAP_CACHE.get("occupancy", occupancy.blocked, key, lambda: _occupancy_logs(occupancy)):
-        rec.log("/map/occupancy", archetype, static=True)
+        log_static(rec, "/map/occupancy", archetype)
 
 
 def _occupancy_logs(occupancy: OccupancyGrid) -> list[Any]:

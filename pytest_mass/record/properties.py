@@ -16,6 +16,7 @@ import pyarrow as pa
 import rerun as rr
 
 from pytest_mass.plain import plain
+from pytest_mass.record.arrow import send_property
 from pytest_mass.record.columns import entity_part
 from pytest_mass.trace import Trace
 
@@ -88,4 +89,4 @@ def log_properties(rec: rr.RecordingStream, *, item_id: str, trace: Trace, pis: 
     for name, group in groups.items():
         flat = flatten_properties(group)
         if flat:
-            rec.send_property(entity_part(name), rr.AnyValues(**{k: _arrow(v) for k, v in flat.items()}))
+            send_property(rec, entity_part(name), {k: _arrow(v) for k, v in flat.items()})

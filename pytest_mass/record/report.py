@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import rerun as rr
 
+from pytest_mass.record.arrow import log_static
+
 
 def pi_markdown(item_id: str, pi_rows: list[tuple[str, object, str, str]]) -> str:
     """The PI table as markdown (verdict ``FAIL`` in bold)."""
@@ -25,5 +27,4 @@ def _md(x: object) -> str:
 
 def log_report(rec: rr.RecordingStream, item_id: str, pi_rows: list[tuple[str, object, str, str]]) -> None:
     """The static PI table document."""
-    rec.log("/report/pis", rr.TextDocument(pi_markdown(item_id, pi_rows), media_type=rr.MediaType.MARKDOWN),
-            static=True)
+    log_static(rec, "/report/pis", rr.TextDocument(pi_markdown(item_id, pi_rows), media_type=rr.MediaType.MARKDOWN))

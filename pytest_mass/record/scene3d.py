@@ -19,6 +19,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
+from pytest_mass.record.arrow import columns, log_static
 from pytest_mass.record.columns import entity_part, log_style, send
 from pytest_mass.record.maps import MAP_CACHE, DepthBand, chart_rgba
 from pytest_mass.record.style import OWN_COLOR, TARGET_COLORS, WATER_SURFACE_COLOR, dim
@@ -94,16 +95,16 @@ def log_scene(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, k: float,
               bathymetry: tuple[np.ndarray, float, float, float] | None, bands: list[DepthBand],
               extent_m: tuple[float, float, float, float]) -> None:
     """Every ``/scene`` entity; ``extent_m`` (east-north box) sizes the water surface in open sea."""
-    rec.log(SCENE, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    log_static(rec, SCENE, rr.ViewCoordinates.RIGHT_HAND_Z_UP)
     e0, e1, n0, n1 = extent_m
     if bathymetry is not None:
         depth = bathymetry[0]
         key = (*(float(v) for v in bathymetry[1:]), float(k), tuple(bands))
         mesh, (e0, e1, n0, n1) = MAP_CACHE.get("seabed", depth, key, lambda: seabed(bathymetry, k, bands))
-        rec.log(f"{SCENE}/seabed", mesh, static=True)
+        log_static(rec, f"{SCENE}/seabed", mesh)
     quad = np.array([[e0, n0, 0.0], [e1, n0, 0.0], [e1, n1, 0.0], [e0, n1, 0.0]])
-    rec.log(f"{SCENE}/water", rr.Mesh3D(vertex_positions=quad, triangle_indices=[[0, 1, 2], [0, 2, 3]],
-                                        albedo_factor=WATER_SURFACE_COLOR), static=True)
+    log_static(rec, f"{SCENE}/water", rr.Mesh3D(vertex_positions=quad, triangle_indices=[[0, 1, 2], [0, 2, 3]],
+                                        albedo_factor=WATER_SURFACE_COLOR))
     own_draft = float(trace.own_draft_m)
     ships = [("own_ship", np.asarray(trace.own_position_m, np.float64), np.asarray(trace.own_heading_rad, np.float64),
               float(trace.own_length_m), float(trace.own_beam_m), own_draft, OWN_COLOR)]
@@ -122,7 +123,7 @@ def log_scene(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, k: float,
                   colors=[color], radii=[-3.0], labels=[label], show_labels=True)
         yaw = 0.5 * np.pi - heading[h]  # compass heading -> angle of the bow from east, counter-clockwise
         quat = np.stack([np.zeros_like(yaw), np.zeros_like(yaw), np.sin(0.5 * yaw), np.cos(0.5 * yaw)], axis=-1)
-        send(rec, ent, t[h], rr.Transform3D.columns(translation=np.c_[pos[h], np.zeros(len(h))], quaternion=quat))
+        send(rec, ent, t[h], columns(rr.Transform3D, translation=np.c_[pos[h], np.zeros(len(h))], quaternion=quat))
         if len(pos) >= 2:
-            rec.log(f"{SCENE}/tracks/{name}", rr.LineStrips3D([np.c_[pos[h], np.zeros(len(h))]],
-                                                              colors=[dim(color, 160)], radii=[-1.0]), static=True)
+            log_static(rec, f"{SCENE}/tracks/{name}", rr.LineStrips3D([np.c_[pos[h], np.zeros(len(h))]],
+                                                              colors=[dim(color, 160)], radii=[-1.0]))

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
+from pytest_mass.record.arrow import columns
 from pytest_mass.record.columns import held_rows, log_grouped_points, log_style, send
 from pytest_mass.record.style import CLUTTER_COLOR, GNSS_COLOR, severity_color
 from pytest_mass.trace import Trace
@@ -15,7 +16,7 @@ def log_sensors(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, severity: 
     and ``/sensors/radar/{detections,clutter}`` (one row per scan)."""
     gnss = np.asarray(trace.gnss_position_m, np.float64)
     fix = held_rows(gnss)
-    send(rec, "/sensors/gnss", t[fix], rr.Points2D.columns(positions=gnss[fix]))
+    send(rec, "/sensors/gnss", t[fix], columns(rr.Points2D, positions=gnss[fix]))
     log_style(rec, "/sensors/gnss", rr.Points2D.from_fields, colors=[GNSS_COLOR], radii=[-1.5])
     det_t = np.asarray(trace.det_t_s, np.float64)
     det_pos = np.asarray(trace.det_position_m, np.float64).reshape(-1, 2)

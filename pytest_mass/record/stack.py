@@ -7,6 +7,7 @@ import numpy as np
 import rerun as rr
 
 from pytest_mass.judge.rowwise import rows_finite
+from pytest_mass.record.arrow import columns
 from pytest_mass.record.columns import log_grouped_points, log_style, send, strips2d
 from pytest_mass.record.style import (
     CA_STATE_COLORS,
@@ -52,8 +53,8 @@ def log_plan(rec: rr.RecordingStream, entity: str, plans: list[tuple[float, np.n
     strips = [w for w in wps if len(w) >= 1]
     strip_counts = np.array([1 if len(w) >= 1 else 0 for w in wps])
     send(rec, entity, times, [
-        *rr.Points2D.columns(positions=all_pts).partition(lengths=n_pts),
-        *rr.LineStrips2D.columns(strips=strips).partition(lengths=strip_counts),
+        *columns(rr.Points2D, lengths=n_pts, positions=all_pts),
+        *columns(rr.LineStrips2D, lengths=strip_counts, strips=strips2d(strips)),
     ])
     log_style(rec, entity, rr.Points2D.from_fields, colors=[color], radii=[-3.0])
     log_style(rec, entity, rr.LineStrips2D.from_fields, colors=[color], radii=[-1.5])
@@ -62,14 +63,14 @@ def log_plan(rec: rr.RecordingStream, entity: str, plans: list[tuple[float, np.n
 def log_stack(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
     """Every ``/stack`` entity."""
     own = np.asarray(trace.own_position_m, np.float64)
-    send(rec, "/stack/own_ship", t, rr.Points2D.columns(positions=np.asarray(trace.stack_position_m, np.float64)))
+    send(rec, "/stack/own_ship", t, columns(rr.Points2D, positions=np.asarray(trace.stack_position_m, np.float64)))
     log_style(rec, "/stack/own_ship", rr.Points2D.from_fields, colors=[STACK_OWN_COLOR], radii=[-2.0])
     # desired heading and speed: an arrow from the true own position, DESIRED_ARROW_S of travel long
     psi = np.asarray(trace.desired_heading_rad, np.float64)
     v = np.nan_to_num(np.asarray(trace.desired_speed_mps, np.float64)) * DESIRED_ARROW_S
     vec = np.stack([v * np.sin(psi), v * np.cos(psi)], axis=-1)
     ok = rows_finite(vec)
-    send(rec, "/stack/desired", t[ok], rr.Arrows2D.columns(origins=own[ok], vectors=vec[ok]))
+    send(rec, "/stack/desired", t[ok], columns(rr.Arrows2D, origins=own[ok], vectors=vec[ok]))
     log_style(rec, "/stack/desired", rr.Arrows2D.from_fields, colors=[DESIRED_COLOR], radii=[-1.0])
     log_tracks(rec, trace)
     log_plan(rec, "/stack/plan/global", trace.global_paths, GLOBAL_PLAN_COLOR)
@@ -95,8 +96,8 @@ def log_tracks(rec: rr.RecordingStream, trace: Trace) -> None:
         colors[~confirmed[sel], 3] = 110  # tentative samples are faint
         ell = covariance_ellipses(trk_pos[sel], trk_cov[sel, :2, :2])
         send(rec, ent, trk_t[sel], [
-            *rr.Points2D.columns(positions=trk_pos[sel], colors=colors),
-            *rr.LineStrips2D.columns(strips=strips2d(ell), colors=colors),
+            *columns(rr.Points2D, positions=trk_pos[sel], colors=colors),
+            *columns(rr.LineStrips2D, strips=strips2d(ell), colors=colors),
         ])
         log_style(rec, ent, rr.Points2D.from_fields, radii=[-3.0], labels=[f"track {int(tid)}"], show_labels=False)
         log_style(rec, ent, rr.LineStrips2D.from_fields, radii=[-1.0])
@@ -113,4 +114,4 @@ def log_ca_trigger(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None
         states = np.where(ca[change], "active", "inactive")
         log_style(rec, "/stack/ca/trigger", rr.StateConfiguration, values=list(CA_STATE_COLORS),
                   labels=["CA inactive", "CA active"], colors=list(CA_STATE_COLORS.values()))
-        send(rec, "/stack/ca/trigger", t[change], rr.StateChange.columns(state=states.tolist()))
+        send(rec, "/stack/ca/trigger", t[change], columns(rr.StateChange, state=states.tolist()))

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
+from pytest_mass.record.arrow import columns, log_static
 from pytest_mass.record.columns import entity_part, log_style, send, strips2d
 from pytest_mass.record.style import OWN_COLOR, TARGET_COLORS, dim
 from pytest_mass.trace import Trace
@@ -56,32 +57,33 @@ def hull_rows(t_s: np.ndarray, period_s: float = HULL_PERIOD_S) -> np.ndarray:
 
 def log_ship(rec: rr.RecordingStream, ent: str, t: np.ndarray, pos: np.ndarray, heading: np.ndarray,
              length_m: float, beam_m: float, color: tuple[int, int, int, int], label: str,
-             marker_m: float = 0.0) -> None:
-    """Position (every step); hull outline, heading marker and label anchor (every HULL_PERIOD_S);
-    the whole trajectory (static)."""
-    send(rec, ent, t, rr.Points2D.columns(positions=pos))
+             marker_m: float = 0.0, rows: np.ndarray | None = None) -> None:
+    """Position (every step); hull outline, heading marker and label anchor (every HULL_PERIOD_S:
+    ``rows``, :func:`hull_rows` of ``t`` if not given); the whole trajectory (static)."""
+    send(rec, ent, t, columns(rr.Points2D, positions=pos))
     log_style(rec, ent, rr.Points2D.from_fields, colors=[color], radii=[-3.0], labels=[label],
               show_labels=False)
-    h = hull_rows(t)
-    send(rec, f"{ent}/hull", t[h], rr.LineStrips2D.columns(strips=strips2d(hull_outline(pos[h], heading[h], length_m, beam_m))))
+    h = hull_rows(t) if rows is None else rows
+    send(rec, f"{ent}/hull", t[h], columns(rr.LineStrips2D, strips=strips2d(hull_outline(pos[h], heading[h], length_m, beam_m))))
     log_style(rec, f"{ent}/hull", rr.LineStrips2D.from_fields, colors=[color], radii=[-1.5])
     size = max(float(marker_m), float(length_m))
-    send(rec, f"{ent}/marker", t[h], rr.LineStrips2D.columns(strips=strips2d(heading_marker(pos[h], heading[h], size))))
+    send(rec, f"{ent}/marker", t[h], columns(rr.LineStrips2D, strips=strips2d(heading_marker(pos[h], heading[h], size))))
     log_style(rec, f"{ent}/marker", rr.LineStrips2D.from_fields, colors=[color], radii=[-1.0])
     anchor = pos[h] + np.array([1.1 * size, 0.0])
-    send(rec, f"{ent}/label", t[h], rr.Points2D.columns(positions=anchor))
+    send(rec, f"{ent}/label", t[h], columns(rr.Points2D, positions=anchor))
     log_style(rec, f"{ent}/label", rr.Points2D.from_fields, colors=[color], radii=[0.0], labels=[label],
               show_labels=True)
     if len(pos) >= 2:
-        rec.log(f"{ent}/trajectory", rr.LineStrips2D([pos], colors=[dim(color)], radii=[-1.0]), static=True)
+        log_static(rec, f"{ent}/trajectory", rr.LineStrips2D([pos], colors=[dim(color)], radii=[-1.0]))
 
 
 def log_world(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, marker_m: float = 0.0) -> None:
     """``/world/own_ship`` and ``/world/targets/<id>`` (markers at least ``marker_m`` long)."""
+    h = hull_rows(t)
     log_ship(rec, "/world/own_ship", t, np.asarray(trace.own_position_m, np.float64),
              np.asarray(trace.own_heading_rad, np.float64), trace.own_length_m, trace.own_beam_m, OWN_COLOR,
-             "own ship", marker_m)
+             "own ship", marker_m, h)
     for k, tid in enumerate(trace.target_ids):
         log_ship(rec, f"/world/targets/{entity_part(tid)}", t, np.asarray(trace.target_position_m[k], np.float64),
                  np.asarray(trace.target_heading_rad[k], np.float64), float(trace.target_length_m[k]),
-                 float(trace.target_beam_m[k]), TARGET_COLORS[k % len(TARGET_COLORS)], str(tid), marker_m)
+                 float(trace.target_beam_m[k]), TARGET_COLORS[k % len(TARGET_COLORS)], str(tid), marker_m, h)
