@@ -21,7 +21,9 @@ Per scan (equations and sources in docs/RADAR.md):
   Doppler, so the velocity a stack gets comes from tracking.
 
 The per-scan arithmetic runs in numba kernels (:mod:`pytest_mass.sensors.radar_kernels`), between NumPy calls
-for every transcendental function and every random draw, bit-identical to the vectorised NumPy formulation.
+for every transcendental function, bit-identical to the vectorised NumPy formulation; the realistic model's
+random draws are made in its kernels from the generators' own streams, in the NumPy formulation's order
+(:mod:`pytest_mass.sensors.bitgen`: numba's ports of NumPy's distributions, the same bits).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ import numpy as np
 from scipy.special import gammainccinv
 
 from pytest_mass.interfaces import RadarDetections, wrap_angle
+from pytest_mass.sensors.bitgen import pointers
 from pytest_mass.sensors.clutter import clutter_table
 from pytest_mass.sensors.radar_equation import (
     bearing_sigma_rad,
@@ -48,7 +51,6 @@ from pytest_mass.sensors.radar_equation import (
 from pytest_mass.sensors.radar_kernels import (
     clutter_plots,
     gather,
-    gauss_markov_step,
     mean_snr,
     occluded,
     visible_targets,
@@ -58,11 +60,12 @@ from pytest_mass.sensors.radar_kernels import (
 from pytest_mass.sensors.radar_profile import RadarProfile
 from pytest_mass.sensors.radar_scan_kernels import (
     candidates,
-    clutter_angles,
-    finish,
+    detect_measure,
+    finish_drawn,
     measure_end,
     measure_front,
     scan_snr,
+    scan_start,
     snr_inputs,
 )
 from pytest_mass.world.s175_kernels import B_M, L_M, NABLA_M3
@@ -165,27 +168,32 @@ class ErrorState:
         b = rng.standard_normal(3)
         self.range_bias_m = p.range_bias_sigma_m * b[0]
         self.bearing_bias_rad = math.radians(p.bearing_bias_sigma_deg) * b[1] + self.gyro_bias_rad * b[2]
-        self.gyro_rad = self.gyro_wander_rad * rng.standard_normal()
+        self.gyro = np.array([self.gyro_wander_rad * rng.standard_normal()])  # (1,): the scan's kernel steps it
         self.glint = np.zeros((0, 2))
         self.last_t_s: float | None = None
         self.cell_rms_m = p.range_resolution_m / math.sqrt(12.0) if p.range_quantised else 0.0
         self.bias_var_b = math.radians(p.bearing_bias_sigma_deg) ** 2 + self.gyro_bias_rad**2 + self.gyro_wander_rad**2
         self.cell_var_m2 = self.cell_rms_m**2
 
-    def advance(self, t_s: float, k: int) -> None:
-        """Step the gyro wander and the k targets' centroid offsets to scan time ``t_s``."""
-        p, rng = self.p, self.rng
+    @property
+    def gyro_rad(self) -> float:
+        """The gyro's current stabilisation error (rad): its settle-point bias is in ``bearing_bias_rad``."""
+        return float(self.gyro[0])
+
+    @gyro_rad.setter
+    def gyro_rad(self, value: float) -> None:
+        self.gyro[0] = value
+
+    def since_last(self, t_s: float, k: int) -> float:
+        """The time since the last scan (0 at the first), the scan time ``t_s`` kept; the centroid offsets grown
+        to k targets (the new ones' first draws, (k - n, 2) normals). The scan's kernel then steps the state
+        (``radar_scan_kernels.scan_start``)."""
         n = self.glint.shape[0]
         if k > n:
-            self.glint = np.vstack([self.glint, rng.standard_normal((k - n, 2))])
+            self.glint = np.vstack([self.glint, self.rng.standard_normal((k - n, 2))])
         dt = 0.0 if self.last_t_s is None else max(t_s - self.last_t_s, 0.0)
         self.last_t_s = t_s
-        if dt > 0.0:  # the centroids' (k, 2) draws and the gyro's one in one call (the same stream)
-            z = rng.standard_normal(2 * k + 1)
-            rho = math.exp(-dt / p.glint_correlation_s)
-            gauss_markov_step(self.glint, k, rho, math.sqrt(1.0 - rho * rho), z[:2 * k].reshape(k, 2))
-            rho = math.exp(-dt / p.gyro_wander_time_s)
-            self.gyro_rad = rho * self.gyro_rad + math.sqrt(1.0 - rho * rho) * self.gyro_wander_rad * float(z[2 * k])
+        return dt
 
 
 class Radar:
@@ -215,6 +223,7 @@ class Radar:
             self._clutter_cdf = np.cumsum(w) / w.sum()
         else:
             self._clutter_lambda = 0.0
+            self._clutter_cdf = np.zeros(0)
         depth = int(math.ceil(profile.tracking_window_s / profile.scan_period_s)) + 3
         self._depth = depth
         self._hist_t = np.full((0, depth), -np.inf)
@@ -225,6 +234,10 @@ class Radar:
         # across weathers (common random numbers) although the clutter count differs; thermal-only keeps
         # the one stream of the reference study
         self._clutter_rng = rng if profile.thermal_only else rng.spawn(1)[0]
+        # the realistic scan's kernels draw from both streams through their bit generators' addresses (the
+        # Generators stay referenced here for the run)
+        self._rng_ptrs = pointers(rng)
+        self._clutter_ptrs = pointers(self._clutter_rng)
         self._threshold2 = 2.0 * float(gammainccinv(self._n, profile.pfa_effective))
         # per-run constants of the scan (the same expressions as the per-scan NumPy code they replace)
         p = profile
@@ -336,47 +349,44 @@ class Radar:
 
     def _scan_real(self, t_s, own, heading, vown, tp, th, tv, tl, tb, roll) -> RadarScan:
         """The realistic model's scan in the fused stages of :mod:`pytest_mass.sensors.radar_scan_kernels`
-        (the draws in the order of the NumPy formulation; the clutter plots' own stream first)."""
-        p, rng, e = self.profile, self.rng, self.errors
+        (the draws in the order of the NumPy formulation, in the kernels: ``bitgen.pointers``)."""
+        p, e = self.profile, self.errors
         k = th.size
-        e.advance(t_s, k)
-        # 1. the clutter plots (their own stream) and one sin / cos of the headings and the plots' bearings
-        n_c, clutter_r, clutter_b, ang = 0, _EMPTY, _EMPTY, th
-        if self.clutter is not None:
-            n_c = int(self._clutter_rng.poisson(self._clutter_lambda))
-            if n_c:
-                clutter_r, clutter_b, ang = clutter_angles(self._clutter_rng.random(3 * n_c), n_c, self._clutter_cdf,
-                                                           self.clutter.range_m, p.range_resolution_m, th,
-                                                           float(heading))
+        dt = e.since_last(t_s, k)
+        # 1. the error state's step, the clutter plots (their own stream) and the angles of one sin / cos: the
+        # headings and the plots' compass bearings
+        clutter = self.clutter is not None
+        out, n_c = scan_start(self._rng_ptrs, self._clutter_ptrs, self._clutter_lambda, self._clutter_cdf,
+                              self._clutter_range, p.range_resolution_m, th, float(heading), e.glint, e.gyro, dt,
+                              p.glint_correlation_s, p.gyro_wander_time_s, e.gyro_wander_rad, clutter)
+        if n_c:
+            ang, clutter_r, clutter_b = out[:k + n_c], out[k + n_c:k + 2 * n_c], out[k + 2 * n_c:]
+        else:
+            ang, clutter_r, clutter_b = th, _EMPTY, _EMPTY
         s_a, c_a = np.sin(ang), np.cos(ang)
         # 2. candidates within range whose ray crosses no other hull, then land (clutter spikes are not
         # ray-marched: they lie near the own ship)
         los = self._los
         idx, aux, cand = candidates(own, tp, th, s_a, c_a, tl, tb, self._min_r, self._max_r, k > 1, self._gamma,
                                     DKT_COEFF, los is None)
-        uc = aux[3 * k:].reshape(n_c, 2)  # (rel (k, 2), rng_true (k,), uc (n, 2))
         if los is not None:
             if idx.size:
                 idx = idx[np.asarray(los(own, tp[idx]), bool).reshape(-1)]
             cand = gather(idx, aux[2 * k:3 * k], aux[:2 * k].reshape(k, 2), th, tl, tb, self._gamma, DKT_COEFF)
         # 3. SNR (against noise plus mean clutter in the cell when clutter is modelled)
-        clutter = self.clutter is not None
         ai, bx = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range, self._interference, clutter)
         aspect, ip = ai[0], ai[1]
         sin_asp, cos_asp, pw = np.sin(aspect), np.cos(aspect), np.power(bx[0], bx[1])
-        swerling = p.detection_model == "swerling1"
-        fluct = rng.exponential(size=idx.size) if swerling else _EMPTY  # Swerling I: this scan's own SNR
-        noise = rng.standard_normal((3, idx.size))  # drawn for every candidate: streams pair across weathers
-        snr, nonc = scan_snr(self._rcs_k, pw, cand, sin_asp, cos_asp, ip, self._const, clutter, fluct, swerling,
-                             2.0 * self._n)
         # 4. detection, 5. measurement
-        det = self._detect(snr, nonc) if p.detection_enabled and idx.size else np.ones(idx.size, np.bool_)
-        z = rng.standard_normal(n_c) if n_c else _EMPTY
-        prep, ids, cen = measure_front(det, idx, cand, snr, aspect, sin_asp, cos_asp, s_a, c_a, noise,
-                                             e.glint, tp, own, self._n, self._coherent, 2.0 * p.bandwidth_hz,
-                                             self._beamwidth_rad, self._wavelength_m, 2.0 * p.dwell_s,
-                                             p.glint_along_fraction, p.glint_across_fraction,
-                                             p.range_sigma_floor_m, self._floor_b_rad)
+        if p.detection_model == "swerling1":  # the draws, the SNR and the detection in the kernel
+            prep, ids, cen = detect_measure(
+                self._rng_ptrs, self._rcs_k, pw, cand, sin_asp, cos_asp, ip, self._const, clutter, 2.0 * self._n,
+                float(2 * self._n), self._threshold2, p.detection_enabled, idx, aspect, s_a, c_a, e.glint, tp, own,
+                self._n, self._coherent, 2.0 * p.bandwidth_hz, self._beamwidth_rad, self._wavelength_m,
+                2.0 * p.dwell_s, p.glint_along_fraction, p.glint_across_fraction, p.range_sigma_floor_m,
+                self._floor_b_rad)
+        else:
+            prep, ids, cen = self._albersheim_front(idx, cand, pw, sin_asp, cos_asp, ip, aspect, s_a, c_a, tp, own)
         b_true = np.arctan2(cen[:, 0], cen[:, 1]) - heading
         if roll and not p.antenna_roll_stabilised:
             b_true = deck_bearing_rad(b_true, roll)
@@ -385,10 +395,11 @@ class Radar:
                                self._range_bias_var, e.bias_var_b, clutter_b, float(heading))
         cb = meas[6]  # heading + the detections' wrapped bearings (bw: theirs, then the clutter plots')
         s_r, s_b, s_v = self._clutter_plot_sigmas() if n_c else (0.0, 0.0, 0.0)
-        cols, vel, pos, idx_o, positive = finish(
-            float(t_s), ids, meas, bw, prep[1], np.sin(cb), np.cos(cb), own, self._hist_t, self._hist_p,
-            self._hist_i, self._depth, p.tracking_window_s, p.scan_period_s, clutter_r, uc,
-            uc @ vown if n_c else _EMPTY, z, s_r, s_b, s_v, self._snr_clutter, self._vu)
+        uc = aux[3 * k:].reshape(n_c, 2)  # (rel (k, 2), rng_true (k,), uc (n, 2))
+        cols, vel, pos, idx_o, positive = finish_drawn(
+            self._rng_ptrs, float(t_s), ids, meas, bw, prep[1], np.sin(cb), np.cos(cb), own, self._hist_t,
+            self._hist_p, self._hist_i, self._depth, p.tracking_window_s, p.scan_period_s, clutter_r, uc,
+            uc @ vown if n_c else _EMPTY, s_r, s_b, s_v, self._snr_clutter, self._vu)
         if positive:
             snr_out = 10.0 * np.log10(cols[6])
         else:
@@ -398,6 +409,20 @@ class Radar:
                                velocity_mps=vel, sigma_range_m=cols[3], sigma_bearing_rad=cols[4],
                                sigma_velocity_mps=cols[5], snr_db=snr_out)
         return RadarScan(detections=dets, truth_index=idx_o, position_m=pos)
+
+    def _albersheim_front(self, idx, cand, pw, sin_asp, cos_asp, ip, aspect, s_a, c_a, tp, own):
+        """The realistic scan's SNR, detection and measurement front with Albersheim's detection (a uniform
+        draw against the mean-SNR Pd, :meth:`_detect`): no fluctuation draws; the measurement noise, then the
+        detection draws, of the main stream."""
+        p, e = self.profile, self.errors
+        noise = self.rng.standard_normal((3, idx.size))  # drawn for every candidate: streams pair across weathers
+        snr, nonc = scan_snr(self._rcs_k, pw, cand, sin_asp, cos_asp, ip, self._const, self.clutter is not None,
+                             _EMPTY, False, 2.0 * self._n)
+        det = self._detect(snr, nonc) if p.detection_enabled and idx.size else np.ones(idx.size, np.bool_)
+        return measure_front(det, idx, cand, snr, aspect, sin_asp, cos_asp, s_a, c_a, noise, e.glint, tp, own,
+                             self._n, self._coherent, 2.0 * p.bandwidth_hz, self._beamwidth_rad, self._wavelength_m,
+                             2.0 * p.dwell_s, p.glint_along_fraction, p.glint_across_fraction,
+                             p.range_sigma_floor_m, self._floor_b_rad)
 
     def _scan_thermal(self, t_s, own, heading, vown, tp, th, tv, tl, tb) -> RadarScan:
         """The reference study's radar (``thermal_only``): no error state, one generator for everything."""

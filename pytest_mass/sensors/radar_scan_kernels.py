@@ -15,6 +15,14 @@ that must stay NumPy calls, each covering the arithmetic between two of them:
    ``np.arctan2`` of their centroids (and the roll error's NumPy calls);
 6. :func:`finish`: the window velocity fit and the output columns, clutter plots appended.
 
+The scan runs :func:`scan_start` (1. with the error state's step and the clutter plots' draws),
+:func:`candidates`, :func:`snr_inputs`, :func:`detect_measure` (4. and 5.'s front with the fluctuation,
+measurement-noise and detection draws; Albersheim's detection keeps NumPy's draws in the radar module),
+:func:`measure_end` and :func:`finish_drawn` (6. with the clutter plots' range-rate draws): the random draws
+are made in the kernels, from the generators' streams in the order of the NumPy formulation
+(:mod:`pytest_mass.sensors.bitgen`, numba's ports of NumPy's distributions: the same bits, tested), since
+numba's own unboxing of a Generator argument costs about 7 us per call.
+
 Bit-identical to the NumPy formulation they replace (the former ``Radar.scan``, kept as the oracle in
 tests/test_radar_scan_forms.py): the same rules as :mod:`pytest_mass.sensors.radar_kernels` (IEEE-exact
 operations in the order of the NumPy expressions, no fastmath). Every transcendental function that NumPy
@@ -31,9 +39,17 @@ import math
 
 import numpy as np
 from numba import njit
+from numba.np.random.distributions import (
+    random_exponential,
+    random_noncentral_chisquare,
+    random_standard_normal,
+)
+from numba.np.random.generator_core import next_double
 
 from pytest_mass.interfaces import wrap_angle
+from pytest_mass.sensors import bitgen as _bitgen_module
 from pytest_mass.sensors import radar_kernels as _radar_kernels_module
+from pytest_mass.sensors.bitgen import bitgen, poisson
 from pytest_mass.sensors.radar_kernels import (
     _maximum,
     gather,
@@ -43,8 +59,9 @@ from pytest_mass.sensors.radar_kernels import (
 )
 from pytest_mass.world.numba_cache import drop_stale_kernel_cache
 
-# the kernels below compile radar_kernels' functions and interfaces.wrap_angle into themselves (see numba_cache)
-drop_stale_kernel_cache(__file__, _radar_kernels_module.__file__, wrap_angle.__code__.co_filename)
+# the kernels below compile radar_kernels' and bitgen's functions and interfaces.wrap_angle into themselves
+drop_stale_kernel_cache(__file__, _radar_kernels_module.__file__, _bitgen_module.__file__,
+                        wrap_angle.__code__.co_filename)
 _wrap = njit(wrap_angle)  # the project's one angle-wrap helper, compiled: on an array, the array form
 
 
@@ -264,3 +281,84 @@ def finish(t_s, ids, meas, bearings, snr, sin_b, cos_b, own, hist_t, hist_p, his
                                              ids, clutter_r, bearings[d:], uc, mv, z, own, s_r, s_b, s_v, snr_c, vu,
                                              True)
     return cols, vel_o, pos_o, idx_o, positive
+
+
+# --- the scan's draws inside the kernels (bitgen.py: the generators' own streams, no unboxing per call) ---
+
+
+@njit(cache=True)
+def scan_start(main, clutter_gen, lam, cdf, range_m, resolution_m, th, heading, glint, gyro, dt, glint_tau_s,
+               gyro_tau_s, gyro_sigma_rad, clutter):
+    """``ErrorState.advance`` after its centroids' growth and :func:`clutter_angles` with their draws: when
+    ``dt`` > 0, 2 k + 1 normals of the main stream (``main``, :func:`bitgen.pointers`), the k centroid offsets'
+    Gauss-Markov step (``radar_kernels.gauss_markov_step``, ``glint`` in place) and the gyro's (``gyro[0]`` in
+    place); when ``clutter``, the plots' Poisson count (mean ``lam``) and 3 n uniforms of the clutter stream.
+    Returns (out, n): out = the k headings and heading + each plot's bearing (k + n), the plots' ranges (n) and
+    bow-relative bearings (n)."""
+    k = th.size
+    if dt > 0.0:
+        bg = bitgen(main)
+        z = np.empty(2 * k + 1)
+        for i in range(2 * k + 1):
+            z[i] = random_standard_normal(bg)
+        rho = math.exp(-dt / glint_tau_s)
+        gain = math.sqrt(1.0 - rho * rho)
+        for i in range(k):
+            for j in range(glint.shape[1]):
+                glint[i, j] = rho * glint[i, j] + gain * z[i * glint.shape[1] + j]
+        rho = math.exp(-dt / gyro_tau_s)
+        gyro[0] = rho * gyro[0] + math.sqrt(1.0 - rho * rho) * gyro_sigma_rad * z[2 * k]
+    n = 0
+    u = np.empty(0)
+    if clutter:
+        cg = bitgen(clutter_gen)
+        n = poisson(cg, lam)
+        u = np.empty(3 * n)
+        for i in range(3 * n):
+            u[i] = next_double(cg)
+    out = np.empty(k + 3 * n)
+    r, b, ang = clutter_angles(u, n, cdf, range_m, resolution_m, th, heading)
+    out[:k + n] = ang
+    out[k + n:k + 2 * n] = r
+    out[k + 2 * n:] = b
+    return out, n
+
+
+@njit(cache=True)
+def detect_measure(main, median_k, pw, cand, sin_a, cos_a, ip, const, clutter, two_n, df, threshold2, detect, idx,
+                   aspect, sin_h, cos_h, glint, tp, own, n_pulses, coherent, two_b, bw_rad, wl, two_dwell, along,
+                   across, floor_r, floor_b):
+    """The Swerling I scan from its SNR to the measurement's front: the candidates' n exponentials (this scan's
+    fluctuation) and (3, n) normals of the main stream, :func:`scan_snr`, the detection (``Radar._detect``: one
+    non-central chi-square draw chi'^2(df, nonc) per candidate against ``threshold2``, when ``detect``; else all
+    detected) and :func:`measure_front`: (prep, ids, cen)."""
+    n = cand.shape[1]
+    bg = bitgen(main)
+    fluct = np.empty(n)
+    for i in range(n):
+        fluct[i] = random_exponential(bg, 1.0)
+    noise = np.empty((3, n))
+    for q in range(3):
+        for i in range(n):
+            noise[q, i] = random_standard_normal(bg)
+    snr, nonc = scan_snr(median_k, pw, cand, sin_a, cos_a, ip, const, clutter, fluct, True, two_n)
+    det = np.ones(n, np.bool_)
+    if detect and n:
+        for i in range(n):
+            det[i] = random_noncentral_chisquare(bg, df, nonc[i]) > threshold2
+    return measure_front(det, idx, cand, snr, aspect, sin_a, cos_a, sin_h, cos_h, noise, glint, tp, own, n_pulses,
+                         coherent, two_b, bw_rad, wl, two_dwell, along, across, floor_r, floor_b)
+
+
+@njit(cache=True)
+def finish_drawn(main, t_s, ids, meas, bearings, snr, sin_b, cos_b, own, hist_t, hist_p, hist_i, depth, window_s,
+                 period_s, clutter_r, uc, mv, s_r, s_b, s_v, snr_c, vu):
+    """:func:`finish` after the clutter plots' n range-rate normals of the main stream (``main``)."""
+    n = clutter_r.size
+    z = np.empty(n)
+    if n:
+        bg = bitgen(main)
+        for i in range(n):
+            z[i] = random_standard_normal(bg)
+    return finish(t_s, ids, meas, bearings, snr, sin_b, cos_b, own, hist_t, hist_p, hist_i, depth, window_s,
+                  period_s, clutter_r, uc, mv, z, s_r, s_b, s_v, snr_c, vu)
