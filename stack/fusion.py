@@ -33,7 +33,7 @@ from scipy.optimize import linear_sum_assignment
 from pytest_mass.interfaces import RadarDetections, TrackReport
 
 from .kalman import KalmanCV, cv_matrices
-from .scan_kernels import amplitude_clip, is_matching, measurements
+from .scan_kernels import amplitude_clip, is_matching
 from .track_kernels import (
     F_LLR,
     F_PEAK,
@@ -45,12 +45,23 @@ from .track_kernels import (
     I_ID,
     I_MISSES,
     I_NHIST,
-    apply_pairs,
-    initiate,
     predict_all,
-    start_tracks,
-    track_scan,
     update_detection,
+)
+from .tracker_scan import (
+    C_AMP,
+    C_ASG,
+    C_R,
+    C_SIGV,
+    C_VEL,
+    C_VOK,
+    C_Z,
+    apply_scan,
+    columns,
+    detections,
+    initiate_scan,
+    scan_tracks,
+    start_scan,
 )
 
 __all__ = ["KalmanCV", "Track", "Tracker", "TrackerConfig", "cv_matrices", "polar_to_enu"]
@@ -197,6 +208,9 @@ class _Measurements:
 _H_POS = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0]])
 _H_FULL = np.eye(4)
 _LN_2PI = math.log(2.0 * math.pi)
+_EMPTY = np.zeros(0)
+_NO_AMPLITUDE = (_EMPTY, 0.0, np.zeros(4))  # tracker_scan.scan_tracks' amplitude inputs when it is off
+_NO_TRACKS = (np.zeros((0, 4)), np.zeros((0, 4, 4)), np.zeros((0, 4)), np.zeros((0, 6), np.int64))
 
 
 def polar_to_enu(range_m: np.ndarray, bearing_abs_rad: np.ndarray, sigma_range_m: np.ndarray,
@@ -270,7 +284,7 @@ class Tracker:
         self._bin_edges = edges
         self._bin_area = np.pi * (edges[1:] ** 2 - edges[:-1] ** 2)
         self._clutter_count = self._bin_area * cfg.clutter_density_prior_per_m2
-        # pending single detections of the previous scan: z (P,2), R (P,2,2), vel (P,2), vel ok, sig_v, amp
+        # pending single detections of the previous scan: their packed rows (tracker_scan.C_*) and Python's R01 ** 2
         self._pending: tuple[np.ndarray, ...] | None = None
         self._pending_t = 0.0
         self._threshold_db: float | None = None
@@ -287,6 +301,9 @@ class Tracker:
                               np.int64)
         self._init_prm = np.array([cfg.init_min_range_m, cfg.init_velocity_sigma_mps**2, cfg.gate_chi2,
                                    math.log(cfg.p_detect), _LN_2PI, cfg.llr_confirm - 1e-6])
+        s0 = 10.0 ** (cfg.amplitude_prior_snr_db / 10.0)  # the amplitude LLR's prior SNR (amplitude_llr)
+        self._amp_prm = np.array([s0, -math.log1p(s0), cfg.amplitude_llr_cap, 1.0])
+        self._si, self._sf = np.empty(0, np.int64), np.empty(0)  # scratch of the assignments' candidates (_room)
 
     # ---------------------------------------------------------------- helpers
     def _cv(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
@@ -340,36 +357,71 @@ class Tracker:
 
         Steps: predict the tracks to the scan time, convert the detections, GNN association and
         update, clutter map, scores / confirmation / deletion, merge, revival of lost tracks,
-        two-point initiation.
+        two-point initiation (three kernels of ``tracker_scan`` over the scan's packed detections).
         """
         t = float(scan.t_s)
         if t_obs_s is not None and t_obs_s != t:  # move the own position back to the scan time
             own_e_m -= own_ve_mps * (t_obs_s - t)
             own_n_m -= own_vn_mps * (t_obs_s - t)
-        meas = self._measurements(scan, own_e_m, own_n_m, own_heading_rad)
-        self._assemble(self._scan_tracks(meas, t), self._revive(meas, t), self._initiate(meas, t))
+        M, amp, sq = self._detections(scan, own_e_m, own_n_m, own_heading_rad)
+        st = self._scan_tracks(M, amp, sq, t)
+        self._initiate(M, st, self._revive(M, t), t)
 
-    def _scan_tracks(self, meas: _Measurements, t: float) -> _Stack:
+    def _detections(self, scan: RadarDetections, own_e_m: float, own_n_m: float,
+                    own_heading_rad: float) -> tuple[np.ndarray, tuple, np.ndarray]:
+        """The packed detections (``tracker_scan.detections``: :meth:`_measurements` in one array), the amplitude
+        LLR's inputs (NumPy's 10 ** exponent of each, 10 ** (threshold / 10), [s0, -ln(1 + s0), cap, on]) and
+        Python's ``sig_v ** 2`` of the usable radar velocities (the C library's ``pow``: not always ``v * v``)."""
+        cfg = self.config
+        n_det = len(scan)
+        # z = own + r [sin b, cos b],  R = J diag(sigma_r^2, sigma_b^2 + sigma_psi^2) J' + sigma_gnss^2 I (polar_to_enu),
+        # the radar velocity, the clutter density and the amplitude LLR's threshold: one kernel after NumPy's sin, cos
+        b = np.asarray(scan.bearing_rad, float).reshape(n_det) + own_heading_rad
+        M, expo, sv, thr = detections(
+            np.asarray(scan.range_m, float).reshape(n_det), np.sin(b), np.cos(b),
+            np.asarray(scan.sigma_range_m, float).reshape(n_det),
+            np.asarray(scan.sigma_bearing_rad, float).reshape(n_det), cfg.heading_sigma_rad, own_e_m, own_n_m,
+            cfg.gnss_sigma_m**2, np.asarray(scan.velocity_mps, float).reshape(n_det, 2),
+            np.asarray(scan.sigma_velocity_mps, float).reshape(n_det), cfg.radar_velocity_inflation,
+            cfg.use_radar_velocity, self._bin_edges, self._clutter_count, self._bin_area,
+            cfg.clutter_density_floor_per_m2, np.asarray(scan.snr_db, float).reshape(n_det),
+            math.nan if self._threshold_db is None else self._threshold_db)
+        amp = _NO_AMPLITUDE  # amplitude_llr
+        if cfg.use_amplitude and n_det:
+            self._threshold_db = None if thr != thr else thr
+            if self._threshold_db is not None:
+                amp = (10.0 ** expo, 10.0 ** (thr / 10.0), self._amp_prm)
+        return M, amp, np.array([v**2 for v in sv.tolist()]) if len(sv) else _EMPTY
+
+    def _room(self, n: int) -> None:
+        """Scratch arrays for at least ``n`` candidates of an assignment (``tracker_scan``'s fallback outputs)."""
+        if len(self._sf) < n:
+            self._si, self._sf = np.empty(2 * n, np.int64), np.empty(2 * n)
+
+    def _scan_tracks(self, M: np.ndarray, amp: tuple, sq: np.ndarray, t: float) -> _Stack:  # noqa: N803
         """Predict every track to the scan time ``t`` (:meth:`KalmanCV.predict`), associate the detections (GNN) and
         apply the pairs: score increments and Kalman updates (the radar velocity when valid), the clutter map (from
         the detections no confirmed track explains), M-of-N + SPRT confirmation, deletion (a lost confirmed track
         goes to ``_lost``), the merge (of two confirmed tracks of one ship the younger goes). One kernel
-        (``track_kernels.track_scan``; ``linear_sum_assignment`` between two when the gated pairs compete). Marks
-        the used detections in ``meas.assigned``; returns the new stack of the surviving tracks."""
+        (``tracker_scan.scan_tracks``; ``linear_sum_assignment`` and ``apply_scan`` when the gated pairs compete).
+        Marks the used detections in ``M``; returns the stack of the surviving tracks (the others keep their last
+        state in the rows after them)."""
         cfg, st = self.config, self._st
         predict = self.t_s is not None and t > self.t_s and bool(self.tracks)
         F, Q = self._cv(t - self.t_s) if predict else self._cv(0.0)
         self.t_s = t
+        n_trk, n_det = len(st.X), len(M)
+        self._room(2 * n_trk * n_det)
         # x = F x, P = F P F' + Q; y = z - H x (every track i against every detection j), S = H P H' + R and
         # d2 = y' S^-1 y (gate: d2 <= gate_chi2) of the pairs that can gate: d2 >= |y|^2 / trace(S), so a pair with
         # |y|^2 > 2 gate trace(S) is outside the gate (d2 = inf: the same assignment) (gate_screen, _mahalanobis2);
         # if the GNN keeps exactly the gated pairs (_separate): L = min(cap, L + _hit_llr(d2, |S|, beta_j, amp_j)),
         # x, P updated (_update_track), c = (1 - a) c + a n, L += ln(1 - Pd) on a miss, confirmation, deletion, merge
-        X, P, ci, cj, d2c, detc, sep, *out = track_scan(
-            st.X, st.P, st.F, st.I, F, Q, predict, meas.z, meas.R, meas.vel, meas.v_ok, meas.sv2, meas.beta, meas.amp,
-            meas.range_m, self._bin_edges, self._clutter_count, t, self._prm, self._iprm)
-        if not sep:  # GNN: linear_sum_assignment on the cost d2 + ln|S| inside the gate, 1e9 outside
-            n_trk, n_det = len(X), len(meas.range_m)
+        X, P, Fo, Io, gone, n_keep, nc = scan_tracks(
+            st.X, st.P, st.F, st.I, F, Q, predict, M, *amp, sq, self._bin_edges, self._clutter_count, t, self._prm,
+            self._iprm, self._si, self._sf)
+        if n_keep < 0:  # GNN: linear_sum_assignment on the cost d2 + ln|S| inside the gate, 1e9 outside
+            ci, cj, d2c, detc = self._si[:nc], self._si[nc:2 * nc], self._sf[:nc].copy(), self._sf[nc:2 * nc].copy()
             d2, det, cost = np.full((n_trk, n_det), np.inf), np.ones((n_trk, n_det)), np.full((n_trk, n_det), 1e9)
             d2[ci, cj], det[ci, cj] = d2c, detc
             cost[ci, cj] = np.where(d2c <= cfg.gate_chi2, d2c + np.log(detc), 1e9)
@@ -377,83 +429,29 @@ class Tracker:
             rows, cols = linear_sum_assignment(cost + np.where(st.I[:, I_CONF] != 0, 0.0, 1e3)[:, None])
             keep = ~(d2[rows, cols] > cfg.gate_chi2)
             pi, pj = rows[keep].astype(np.int64), cols[keep].astype(np.int64)
-            out = apply_pairs(X, P, st.F, st.I, pi, pj, d2[pi, pj], det[pi, pj], meas.z, meas.R, meas.vel, meas.v_ok,
-                              meas.sv2, meas.beta, meas.amp, meas.range_m, self._bin_edges, self._clutter_count, t,
-                              self._prm, self._iprm)
-        Xo, Po, Fo, Io, fate, meas.assigned, self._clutter_count = out
-        return self._survivors(_Stack(Xo, Po, Fo, Io), fate)
-
-    def _measurements(self, scan: RadarDetections, own_e_m: float, own_n_m: float,
-                      own_heading_rad: float) -> _Measurements:
-        """East/north detections with their covariance, radar velocities, clutter density, amplitude LLR."""
-        cfg = self.config
-        n_det = len(scan)
-        rng_m = np.asarray(scan.range_m, float).reshape(n_det)
-        # z = own + r [sin b, cos b],  R = J diag(sigma_r^2, sigma_b^2 + sigma_psi^2) J' + sigma_gnss^2 I (polar_to_enu),
-        # the radar velocity, the clutter density and the amplitude LLR's threshold: one kernel after NumPy's sin, cos
-        b = np.asarray(scan.bearing_rad, float).reshape(n_det) + own_heading_rad
-        vel = np.asarray(scan.velocity_mps, float).reshape(n_det, 2)
-        snr = np.asarray(scan.snr_db, float).reshape(n_det)
-        z, R, sig_v, v_ok, beta, expo, thr = measurements(
-            rng_m, np.sin(b), np.cos(b), np.asarray(scan.sigma_range_m, float).reshape(n_det),
-            np.asarray(scan.sigma_bearing_rad, float).reshape(n_det), cfg.heading_sigma_rad, own_e_m, own_n_m,
-            cfg.gnss_sigma_m**2, vel, np.asarray(scan.sigma_velocity_mps, float).reshape(n_det),
-            cfg.radar_velocity_inflation, cfg.use_radar_velocity, self._bin_edges, self._clutter_count, self._bin_area,
-            cfg.clutter_density_floor_per_m2, snr, math.nan if self._threshold_db is None else self._threshold_db)
-        amp = np.zeros(n_det)  # amplitude_llr
-        if cfg.use_amplitude and n_det:
-            self._threshold_db = None if thr != thr else thr
-            if self._threshold_db is not None:
-                s0 = 10.0 ** (cfg.amplitude_prior_snr_db / 10.0)
-                amp = amplitude_clip(10.0 ** expo, 10.0 ** (thr / 10.0), s0, -math.log1p(s0), cfg.amplitude_llr_cap)
-        return _Measurements(rng_m, z, R, vel, sig_v, v_ok, beta, amp, np.zeros(n_det, bool), _py_square(sig_v, v_ok))
-
-    def _update_clutter_map(self, rng_m: np.ndarray, used_by_confirmed: np.ndarray) -> None:
-        """Clutter map from the detections no confirmed track explains (exponential forgetting): the NumPy form of
-        the map's update in ``track_kernels.apply_scan`` (for the measurement tests)."""
-        edges = self._bin_edges  # counts per ring as np.histogram(r, bins=edges) (last ring closed)
-        r = rng_m[~used_by_confirmed]
-        k = np.searchsorted(edges, r, side="right") - 1
-        k[r == edges[-1]] = len(edges) - 2
-        counts = np.bincount(k[(k >= 0) & (k < len(edges) - 1)], minlength=len(edges) - 1)
-        a = self.config.clutter_forget
-        # c = (1 - a) c + a n
-        self._clutter_count = (1.0 - a) * self._clutter_count + a * counts
-
-    def _survivors(self, out: _Stack, fate: np.ndarray) -> _Stack:
-        """The stack of the tracks kept (``fate`` 0) of ``out``, ``self.tracks`` cut to them; the lost (2) go to
-        ``_lost``; the deleted (1), merged (3) and lost keep their last state."""
-        gone = np.flatnonzero(fate).tolist()
-        for k in gone:
-            self.tracks[k]._st, self.tracks[k]._row = out, k
-            if fate[k] == 2:
-                self._lost.append(self.tracks[k])
-        if not gone:
+            X, P, Fo, Io, gone, n_keep = apply_scan(X, P, st.F, st.I, pi, pj, d2[pi, pj], det[pi, pj], M,
+                                                    self._bin_edges, self._clutter_count, t, self._prm, self._iprm)
+        out = _Stack(X, P, Fo, Io)
+        if not len(gone):
             return out
-        keep = np.flatnonzero(fate == 0)
-        self.tracks = [self.tracks[k] for k in keep.tolist()]
-        return _Stack(out.X[keep], out.P[keep], out.F[keep], out.I[keep])
+        # the deleted (fate 1), lost (2, to _lost) and merged (3) keep their last state, in the rows after the kept
+        tracks, lost = self.tracks, set()
+        for row, g in enumerate(gone.tolist(), n_keep):
+            trk = tracks[g >> 2]
+            trk._st, trk._row = out, row
+            lost.add(g >> 2)
+            if g & 3 == 2:
+                self._lost.append(trk)
+        self.tracks = [trk for k, trk in enumerate(tracks) if k not in lost]
+        return _Stack(X[:n_keep], P[:n_keep], Fo[:n_keep], Io[:n_keep])
 
-    def _assemble(self, st: _Stack, revived: list[Track], new: _Stack | None) -> None:
-        """The scan's stack: the survivors (``st``, rows of ``self.tracks``), the revived tracks, the new ones."""
-        parts = [st] + [_Stack(trk.x[None], trk.P[None], trk._st.F[trk._row][None], trk._st.I[trk._row][None])
-                        for trk in revived] + ([new] if new is not None else [])
-        if len(parts) > 1:
-            st = _Stack(*(np.concatenate([getattr(p, a) for p in parts]) for a in ("X", "P", "F", "I")))
-        tracks = self.tracks + revived
-        if new is not None:
-            tracks.extend(Track._of(i, st, 0) for i in new.I[:, I_ID].tolist())
-        for k, trk in enumerate(tracks):
-            trk._st, trk._row = st, k
-        self.tracks, self._st = tracks, st
-
-    def _revive(self, meas: _Measurements, t: float) -> list[Track]:
+    def _revive(self, M: np.ndarray, t: float) -> list[Track]:  # noqa: N803
         """A lost confirmed track (occlusion, a crossing that broke the association) that gates with
         an unassigned detection comes back under its old id; returns those, in order."""
         cfg = self.config
         back: list[Track] = []
         self._lost = [trk for trk in self._lost if t - trk.t_lost_s <= cfg.revive_window_s]
-        if self._lost and len(meas.range_m):
+        if self._lost and len(M):
             if self._lost_t is not None and t > self._lost_t:
                 F, Q = self._cv(t - self._lost_t)
                 old = [trk for trk in self._lost if trk.t_lost_s < t]
@@ -461,7 +459,7 @@ class Tracker:
                     x, P = predict_all(np.array([trk.kf.x for trk in old]), np.array([trk.kf.P for trk in old]), F, Q)
                     for k, trk in enumerate(old):
                         trk.kf.x, trk.kf.P = x[k], P[k]
-            z, R, assigned = meas.z, meas.R, meas.assigned
+            z, R = M[:, C_Z:C_Z + 2], M[:, C_R:C_R + 4].reshape(-1, 2, 2)
             lost = list(self._lost)
             # the detections each lost track can gate with (the pre-test of _associate): the nearest free candidate
             # by d2 is among them whenever it gates
@@ -471,7 +469,7 @@ class Tracker:
             near: list[list[int]] = [[] for _ in lost]
             for n, j in zip(li.tolist(), lj.tolist(), strict=True):
                 near[n].append(j)
-            free = (~assigned & (meas.amp >= 0.0)).tolist()
+            free = ((M[:, C_ASG] == 0.0) & (M[:, C_AMP] >= 0.0)).tolist()
             n_free = sum(free)
             for n, trk in enumerate(lost):
                 if not n_free:
@@ -488,9 +486,10 @@ class Tracker:
                 k = int(np.argmin(d2))
                 if d2[k] <= cfg.gate_chi2:
                     j = int(cand[k])
-                    self._update_track(trk, z[j], R[j], meas.vel[j], bool(meas.v_ok[j]), float(meas.sig_v[j]))
+                    self._update_track(trk, z[j], R[j], M[j, C_VEL:C_VEL + 2], bool(M[j, C_VOK]),
+                                       float(M[j, C_SIGV]))
                     trk.misses, trk.llr, trk.t_s = 0, trk.llr_peak, t
-                    assigned[j] = True
+                    M[j, C_ASG] = 1.0
                     free[j] = False
                     n_free -= 1
                     self._lost.remove(trk)
@@ -498,52 +497,67 @@ class Tracker:
         self._lost_t = t
         return back
 
-    def _initiate(self, meas: _Measurements, t: float) -> _Stack | None:
+    def _initiate(self, M: np.ndarray, st: _Stack, revived: list[Track], t: float) -> None:  # noqa: N803
         """Two-point initiation: a free detection that gates with a pending one of the previous scan starts a
-        tentative track (returned as a stack, ids from ``_next_id``); the other free detections become the new
-        pending ones."""
+        tentative track (ids from ``_next_id``); the other free detections become the new pending ones. Then the
+        scan's stack: the survivors ``st`` (rows of ``self.tracks``), the ``revived`` tracks, the new ones."""
         cfg = self.config
-        new = None
-        if self._pending is None:
-            free = np.flatnonzero(~meas.assigned & (meas.range_m >= cfg.init_min_range_m))
-            used = np.zeros(len(free), bool)
-        else:
-            pm, prest, pr01 = self._pending  # the previous scan's detections, the pending rows, their R01^2
-            dt = t - self._pending_t
-            F, Q = self._cv(dt)
-            # sigma_v^2 = the radar's velocity variance, else init_velocity_sigma^2; x_pred = z_prev + v dt (v = the
-            # radar's velocity, else 0); S = R_prev + R + sigma_v^2 dt^2 I, y = z - x_pred, d2 = y' S^-1 y (gate:
-            # d2 <= gate_chi2); if the GNN keeps exactly the gated pairs (_separate), the new tracks: x0 = [z_prev, v],
-            # P0 = blockdiag(R_prev, sigma_v^2 I), x = F x, P = F P F' + Q, L = _hit_llr(0, |R_prev|, beta_j,
-            # amp_prev) + _hit_llr(d2, |S|, beta_j, amp_j) below the confirmation, the update with detection j
-            free, d2, det, var_v, rows, cols, sep, X, P, llr = initiate(
-                pm.z, pm.R, pm.vel, pm.v_ok, pm.sig_v, pm.amp, pr01, prest, meas.z, meas.R, meas.vel, meas.v_ok,
-                meas.sv2, meas.beta, meas.amp, meas.assigned, meas.range_m, dt, F, Q, self._init_prm)
-            if not sep:  # GNN: linear_sum_assignment on the d2 cost (NaN distances pass: not above the gate)
-                rows, cols = linear_sum_assignment(np.where(d2 <= cfg.gate_chi2, d2 + np.log(det), 1e9))
-                keep = ~(d2[rows, cols] > cfg.gate_chi2)
-                rows, cols = rows[keep].astype(np.int64), cols[keep].astype(np.int64)
-                X, P, llr = start_tracks(pm.z, pm.R, pm.vel, pm.v_ok, pm.amp, pr01, prest, rows, var_v, free[cols],
-                                         d2[rows, cols], det[rows, cols], F, Q, meas.z, meas.R, meas.vel, meas.v_ok,
-                                         meas.sv2, meas.beta, meas.amp, *self._init_prm[3:])
-            used = np.zeros(len(free), bool)
-            if len(rows):
-                new = self._new_tracks(X, P, llr, t)
-                used[cols] = True
-        rest = free[~used]
-        self._pending = (meas, rest, np.array([r**2 for r in meas.R[rest, 0, 1].tolist()]))  # Python's power
+        Mp, pr01 = self._pending if self._pending is not None else (M[:0], _EMPTY)
+        dt = t - self._pending_t
+        F, Q = self._cv(dt) if self._pending is not None else self._cv(0.0)
+        rv = _NO_TRACKS if not revived else (np.array([trk.x for trk in revived]), np.array([trk.P for trk in revived]),
+                                             np.array([trk._st.F[trk._row] for trk in revived]),
+                                             np.array([trk._st.I[trk._row] for trk in revived]))
+        self._room(2 * len(Mp) * len(M) + len(Mp))
+        # sigma_v^2 = the radar's velocity variance, else init_velocity_sigma^2; x_pred = z_prev + v dt (v = the
+        # radar's velocity, else 0); S = R_prev + R + sigma_v^2 dt^2 I, y = z - x_pred, d2 = y' S^-1 y (gate:
+        # d2 <= gate_chi2); if the GNN keeps exactly the gated pairs (_separate), the new tracks: x0 = [z_prev, v],
+        # P0 = blockdiag(R_prev, sigma_v^2 I), x = F x, P = F P F' + Q, L = _hit_llr(0, |R_prev|, beta_j,
+        # amp_prev) + _hit_llr(d2, |S|, beta_j, amp_j) below the confirmation, the update with detection j
+        X, P, Fo, Io, Mp_next, n_new = initiate_scan(st.X, st.P, st.F, st.I, *rv, Mp, pr01, self._pending is not None,
+                                                     M, dt, F, Q, self._init_prm, self._next_id, t, self._si, self._sf)
+        if n_new < 0:  # GNN: linear_sum_assignment on the d2 cost (NaN distances pass: not above the gate)
+            n, nf = len(Mp), -1 - n_new
+            d2, det = self._sf[:n * nf].reshape(n, nf), self._sf[n * nf:2 * n * nf].reshape(n, nf)
+            var_v, free = self._sf[2 * n * nf:2 * n * nf + n].copy(), self._si[:nf].copy()
+            rows, cols = linear_sum_assignment(np.where(d2 <= cfg.gate_chi2, d2 + np.log(det), 1e9))
+            keep = ~(d2[rows, cols] > cfg.gate_chi2)
+            rows, cols = rows[keep].astype(np.int64), cols[keep].astype(np.int64)
+            X, P, Fo, Io, Mp_next, n_new = start_scan(st.X, st.P, st.F, st.I, *rv, Mp, pr01, M, rows, cols,
+                                                      d2[rows, cols], det[rows, cols], var_v, free, F, Q,
+                                                      self._init_prm, self._next_id, t)
+        st = _Stack(X, P, Fo, Io)
+        tracks = self.tracks + revived
+        if n_new:
+            tracks.extend(Track._of(i, st, 0) for i in range(self._next_id, self._next_id + n_new))
+            self._next_id += n_new
+        for k, trk in enumerate(tracks):
+            trk._st, trk._row = st, k
+        self.tracks, self._st = tracks, st
+        self._pending = (Mp_next, np.array([r**2 for r in Mp_next[:, C_R + 1].tolist()]))  # Python's power
         self._pending_t = t
-        return new
 
-    def _new_tracks(self, X: np.ndarray, P: np.ndarray, llr: np.ndarray, t: float) -> _Stack:  # noqa: N803
-        """The stack of new tentative tracks (two hits, score ``llr``, ids from ``_next_id``)."""
-        n = len(llr)
-        ids = np.arange(self._next_id, self._next_id + n, dtype=np.int64)
-        self._next_id += n
-        Fl = np.column_stack((llr, llr, np.full(n, t), np.full(n, math.inf)))
-        In = np.zeros((n, 6), np.int64)
-        In[:, I_ID], In[:, I_HITS], In[:, I_HIST], In[:, I_NHIST] = ids, 2, 3, 2
-        return _Stack(X, P, Fl, In)
+    def _measurements(self, scan: RadarDetections, own_e_m: float, own_n_m: float,
+                      own_heading_rad: float) -> _Measurements:
+        """East/north detections with their covariance, radar velocities, clutter density, amplitude LLR: the
+        packed detections of :meth:`_detections` as arrays (for the tests)."""
+        M, (p10, T, prm), sq = self._detections(scan, own_e_m, own_n_m, own_heading_rad)  # noqa: N806
+        amp = amplitude_clip(p10, T, prm[0], prm[1], prm[2]) if prm[3] else np.zeros(len(M))
+        z, R, vel, v_ok, sig_v, sv2, beta, _, rng_m, assigned = columns(M)  # noqa: N806
+        sv2[v_ok] = sq
+        return _Measurements(rng_m, z, R, vel, sig_v, v_ok, beta, amp, assigned, sv2)
+
+    def _update_clutter_map(self, rng_m: np.ndarray, used_by_confirmed: np.ndarray) -> None:
+        """Clutter map from the detections no confirmed track explains (exponential forgetting): the NumPy form of
+        the map's update in ``track_kernels.apply_scan`` (for the measurement tests)."""
+        edges = self._bin_edges  # counts per ring as np.histogram(r, bins=edges) (last ring closed)
+        r = rng_m[~used_by_confirmed]
+        k = np.searchsorted(edges, r, side="right") - 1
+        k[r == edges[-1]] = len(edges) - 2
+        counts = np.bincount(k[(k >= 0) & (k < len(edges) - 1)], minlength=len(edges) - 1)
+        a = self.config.clutter_forget
+        # c = (1 - a) c + a n
+        self._clutter_count = (1.0 - a) * self._clutter_count + a * counts
 
     def confirmed(self) -> list[Track]:
         tracks = self.tracks
@@ -564,10 +578,3 @@ class Tracker:
             out.append(TrackReport(tid, X[k, :2], X[k, 2:], P[k], bool(conf), tc, dc, ds, enc))
         return tuple(out)
 
-
-def _py_square(a: np.ndarray, ok: np.ndarray) -> np.ndarray:
-    """``a ** 2`` with Python's power (the C library's ``pow``: not always ``a * a``) where ``ok``, else 0."""
-    out = np.zeros(len(a))
-    if ok.any():
-        out[ok] = [v**2 for v in a[ok].tolist()]
-    return out

@@ -414,6 +414,8 @@ def _same_float(a, b) -> bool:  # noqa: ANN001
 
 @needs_modelled_blas
 @pytest.mark.parametrize(("case", "weather"), [("scenarios/imazu/imazu_14.yaml", None),
+                                               ("scenarios/imazu/imazu_14.yaml", "moderate"),
+                                               ("scenarios/sensors/radar_blackout_crossing.yaml", None),
                                                ("benchmarks/open_sea/open_sea_030.yaml", None)])
 def test_tracker_equals_the_former_tracker_on_captured_runs(case: str, weather: str | None) -> None:
     calls = _capture(case, weather)
