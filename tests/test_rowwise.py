@@ -34,6 +34,18 @@ def test_masks_and_extrema_are_numpys(k: int) -> None:
         assert rowwise.column_max(v).tobytes() == v.max(axis=0).tobytes()
 
 
+@pytest.mark.parametrize("k", [1, 2, 3, 4])
+def test_rows_where_is_boolean_indexing(k: int) -> None:
+    for v in [*_samples(k), np.zeros((0, k)), np.arange(24.0).reshape(-1, k, 1)[: 24 // k]]:
+        for m in (np.isfinite(v).all(axis=tuple(range(1, v.ndim))), np.ones(len(v), bool), np.zeros(len(v), bool)):
+            got, want = rowwise.rows_where(v, m), v[m]
+            assert got.shape == want.shape and got.dtype == want.dtype and got.tobytes() == want.tobytes()
+    with pytest.raises(ValueError, match="boolean mask of shape"):
+        rowwise.rows_where(np.zeros((3, 2)), np.ones(2, bool))
+    with pytest.raises(ValueError, match="boolean mask of shape"):
+        rowwise.rows_where(np.zeros((3, 2)), np.array([0, 1, 2]))
+
+
 def test_row_norm_over_the_last_axis_of_stacks() -> None:
     v = np.random.default_rng(7).standard_normal((5, 300, 2)) * 1e3
     assert rowwise.row_norm(v).tobytes() == np.linalg.norm(v, axis=2).tobytes()

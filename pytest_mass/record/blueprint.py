@@ -16,7 +16,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from pytest_mass.judge.rowwise import column_max, column_min, rows_finite
+from pytest_mass.judge.rowwise import column_max, column_min, rows_finite, rows_where
 from pytest_mass.record.columns import TIMELINE, entity_part
 from pytest_mass.record.maps import nearby_features_m
 from pytest_mass.trace import Trace
@@ -31,7 +31,7 @@ def track_points_m(trace: Trace) -> np.ndarray:
     if len(trace.target_ids):
         pts.append(np.asarray(trace.target_position_m, np.float64).reshape(-1, 2))
     p = np.concatenate(pts)
-    return p[rows_finite(p)]
+    return rows_where(p, rows_finite(p))
 
 
 def map_bounds_m(trace: Trace, bathymetry: tuple[np.ndarray, float, float, float] | None = None,

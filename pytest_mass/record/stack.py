@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from pytest_mass.judge.rowwise import rows_finite
+from pytest_mass.judge.rowwise import rows_finite, rows_where
 from pytest_mass.record.arrow import columns
 from pytest_mass.record.columns import log_grouped_points, log_style, send, strips2d
 from pytest_mass.record.style import (
@@ -70,7 +70,7 @@ def log_stack(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
     v = np.nan_to_num(np.asarray(trace.desired_speed_mps, np.float64)) * DESIRED_ARROW_S
     vec = np.stack([v * np.sin(psi), v * np.cos(psi)], axis=-1)
     ok = rows_finite(vec)
-    send(rec, "/stack/desired", t[ok], columns(rr.Arrows2D, origins=own[ok], vectors=vec[ok]))
+    send(rec, "/stack/desired", t[ok], columns(rr.Arrows2D, origins=rows_where(own, ok), vectors=rows_where(vec, ok)))
     log_style(rec, "/stack/desired", rr.Arrows2D.from_fields, colors=[DESIRED_COLOR], radii=[-1.0])
     log_tracks(rec, trace)
     log_plan(rec, "/stack/plan/global", trace.global_paths, GLOBAL_PLAN_COLOR)
