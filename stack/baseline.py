@@ -26,7 +26,7 @@ from pytest_mass.interfaces import (
 
 from .ais_fusion import AisFusion, AisFusionConfig, empty_scan
 from .awareness import Awareness, AwarenessConfig, view
-from .cdca import CDCAConfig, Obstacle, VelocityObstacleCDCA
+from .cdca import CDCAConfig, VelocityObstacleCDCA, obstacle_rows
 from .control import HeadingAutopilot, HeadingAutopilotConfig, SpeedController, SpeedControllerConfig
 from .fusion import Tracker, TrackerConfig
 from .guidance import ILOSGuidance
@@ -43,6 +43,7 @@ from .perstep import (
     unpack,
 )
 from .perstep import control as kernel_control
+from .perstep import steer as kernel_steer
 from .perstep import step as kernel_step
 from .planning import GlobalPlanner, segment_free
 from .situation_kernels import S_BRG, S_RNG, S_SIG
@@ -203,11 +204,15 @@ class BaselineStack:
 
     def _kernel_step(self, reading: OwnShipReading) -> Command:
         """An ordinary step (no scan) in one compiled call: the Python steps' filter, guidance and control."""
+        return self._kernel_finish(reading, *kernel_step(
+            self._x, self._p, self._seg_route, self._seg_reroute, reading.position_m, reading.sog_mps,
+            reading.cog_rad, reading.heading_rad, reading.yaw_rate_rps, reading.speed_mps, reading.t_s,
+            getattr(reading, "gnss_valid", True), reading.shaft_rpm))
+
+    def _kernel_finish(self, reading: OwnShipReading, code: int, a: float, b: float, c: float, d: float,
+                       e: float) -> Command:
+        """The command from ``perstep.step``'s (or ``steer``'s) results."""
         x = self._x
-        code, a, b, c, d, e = kernel_step(x, self._p, self._seg_route, self._seg_reroute,
-                                           reading.position_m, reading.sog_mps, reading.cog_rad, reading.heading_rad,
-                                           reading.yaw_rate_rps, reading.speed_mps, reading.t_s,
-                                           getattr(reading, "gnss_valid", True), reading.shaft_rpm)
         if code:  # pursuing the goal on a chart: only if the line to it is free with the hull margin
             free = segment_free(self.context.occupancy, x[0:2].copy(), self.goal, lateral_m=self.half_beam_m)
             e = b
@@ -237,6 +242,10 @@ class BaselineStack:
             self._start()
         if scan:
             self._scan(observation)
+            self._pack()
+            if self._fast:  # guidance and control compiled (perstep.steer), as the next ordinary step
+                return self._kernel_finish(reading, *kernel_steer(self._x, self._p, self._seg_route, self._seg_reroute,
+                                                                  reading.shaft_rpm))
         # guidance (every step)
         dt = self.dt_s
         rerouted = len(self.reroute) > 0
@@ -439,15 +448,11 @@ class BaselineStack:
         self.tracks_updated = True
         # CDCA at the scan rate
         if self.ca_active:
-            obstacles = []
-            for trk, x, sig in zip(confirmed, states[0].tolist(), polar[0].tolist(), strict=True):
-                a = state[trk.track_id]  # sig = sqrt(max(P00, P11))
-                obstacles.append(Obstacle((x[0], x[1]), (x[2], x[3]),
-                                          sig, rule19_encounter(a.encounter, restricted), a.active, a.tcpa_s,
-                                          a.range_m, a.forbid_side,
-                                          a.ref_course_rad, a.tcpa_now_s, a.close_quarters, a.min_range_m))
+            seen = [state[trk.track_id] for trk in confirmed]  # the obstacles' assessments, in the tracks' order
             due = not len(self.reroute) or obs.t_s - self._last_cdca_s >= self.config.cdca_period_s - 1e-6
-            if due and (len(self.reroute) or self.cdca.needs_action(obstacles)):
+            if due and (len(self.reroute) or self.cdca.needs_action_of(
+                    (a.active, rule19_encounter(a.encounter, restricted), a.tcpa_s, a.range_m) for a in seen)):
+                obstacles = obstacle_rows(seen, states[0], polar[0], restricted)  # cdca.Obstacle's rows
                 self._last_cdca_s = obs.t_s
                 route_point = self._route_point(pos)
                 steerage = min(self.cruise_mps, self.config.min_steerage_speed_mps)

@@ -57,6 +57,7 @@ may close her inside ``overtake_clear_m`` or inside her closest range so far (pl
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -66,6 +67,7 @@ from pytest_mass.interfaces import OccupancyGrid, wrap_angle
 from .awareness import closes_ahead
 from .cdca_kernels import ENCOUNTER_CODE, N_COLS, decide_core, prepare
 from .velocity_obstacles import candidate_costs, candidate_grid, resolve_kernel, swept_chi, swept_free
+from .visibility import rule19_encounter
 
 GIVE_WAY = ("head_on", "crossing_give_way")
 _NO_DIST, _NO_OK = np.empty(0), np.empty(0, bool)  # no chart: decide_core fills the free distance and static_ok
@@ -136,6 +138,20 @@ class Obstacle:
     min_range_m: float = math.inf  # the closest range to this vessel so far (awareness)
 
 
+def obstacle_rows(seen: list, X: np.ndarray, sigma: np.ndarray, restricted: bool) -> np.ndarray:
+    """:meth:`VelocityObstacleCDCA._rows` of the :class:`Obstacle` each confirmed track makes (the baseline's scan),
+    without the objects: its state ``X`` (N, 4), position sigma ``sqrt(max(P00, P11))``, assessment ``seen``
+    (``awareness.TrackAssessment``) with the encounter of Rule 19 (``visibility.rule19_encounter``)."""
+    code = ENCOUNTER_CODE.get
+    flat: list = []
+    ext = flat.extend
+    for a, x, sig in zip(seen, X.tolist(), sigma.tolist(), strict=True):
+        ext(x)  # position, velocity
+        ext((sig, code(rule19_encounter(a.encounter, restricted), 0.0), a.active, a.forbid_side, a.ref_course_rad,
+             a.tcpa_now_s, a.close_quarters, a.min_range_m))
+    return np.array(flat, float).reshape(-1, N_COLS)
+
+
 @dataclass(slots=True)
 class Decision:
     course_rad: float
@@ -157,7 +173,9 @@ class VelocityObstacleCDCA:
         cfg = self.config
         self.lateral_m = cfg.static_lateral_m if half_beam_m is None else half_beam_m + cfg.static_margin_m
         self._offsets_rad = np.radians(np.asarray(cfg.course_offsets_deg, float))  # the candidate grid, per run
+        self._speed_factors = np.asarray(cfg.speed_factors, float)
         self._resolve_ts = np.arange(0.0, cfg.resolve_max_s + 1e-9, cfg.resolve_step_s)
+        self._par = self._params()  # the configuration is read at construction, as the grid above
 
     def reset(self) -> None:
         self.prev_course_rad = None
@@ -203,12 +221,13 @@ class VelocityObstacleCDCA:
         return first[inv]
 
     def decide(self, own_m: tuple[float, float], route_course_rad: float, route_speed_mps: float,
-               obstacles: list[Obstacle], horizon_s: float | None = None,
+               obstacles: list[Obstacle] | np.ndarray, horizon_s: float | None = None,
                own_vel_mps: tuple[float, float] | None = None,
                route_point_m: tuple[float, float] | None = None, route_feasible: bool = False,
                goal_m: tuple[float, float] | None = None, goal_radius_m: float = 200.0,
                max_speed_mps: float = math.inf, restricted: bool = False) -> Decision:
-        """Best (course, speed) for the current situation.
+        """Best (course, speed) for the current situation. ``obstacles``: :class:`Obstacle` objects, or their
+        (N, ``cdca_kernels.N_COLS``) float rows as :meth:`_rows` makes them.
 
         ``horizon_s`` caps the VO horizon (time to the goal); with the current own velocity
         ``own_vel_mps`` each candidate is delayed by the time the ship needs to come round to it
@@ -235,10 +254,10 @@ class VelocityObstacleCDCA:
         """
         cfg = self.config
         horizon = cfg.horizon_s if horizon_s is None else min(cfg.horizon_s, horizon_s)
-        rows = self._rows(obstacles)
+        rows = obstacles if isinstance(obstacles, np.ndarray) else self._rows(obstacles)
         own_e, own_n = float(own_m[0]), float(own_m[1])
         keep, dchi, speed, course = prepare(rows, own_e, own_n, cfg.max_range_m, self._offsets_rad,
-                                            np.asarray(cfg.speed_factors, float), cfg.overtake_speed_factor,
+                                            self._speed_factors, cfg.overtake_speed_factor,
                                             float(route_speed_mps), float(max_speed_mps), float(route_course_rad))
         sn, cs = np.sin(course), np.cos(course)
         if self.grid is not None:
@@ -249,11 +268,11 @@ class VelocityObstacleCDCA:
         idx, free, ok = decide_core(rows, keep, dchi, speed, course, sn, cs, free_dist, static_ok,
                                     self._call_scalars(own_m, route_speed_mps, horizon, own_vel_mps, route_point_m,
                                                        goal_m, goal_radius_m, restricted),
-                                    self._params(), self._resolve_ts)
-        self.prev_course_rad = float(course[idx])
-        self.prev_speed_mps = float(speed[idx])
-        follow = bool(route_feasible and self.grid is not None and abs(dchi[idx]) < 1e-9)
-        return Decision(float(course[idx]), float(speed[idx]), bool(free), bool(ok), follow)
+                                    self._par, self._resolve_ts)
+        self.prev_course_rad = chosen_course = course.item(idx)
+        self.prev_speed_mps = chosen_speed = speed.item(idx)
+        follow = bool(route_feasible and self.grid is not None and abs(dchi.item(idx)) < 1e-9)
+        return Decision(chosen_course, chosen_speed, bool(free), bool(ok), follow)
 
     @staticmethod
     def _rows(obstacles: list[Obstacle]) -> np.ndarray:
@@ -449,13 +468,17 @@ class VelocityObstacleCDCA:
         Action is required by any active give-way encounter, and by a stand-on one whose TCPA is
         below ``standon_action_tcpa_s`` or whose range is below ``close_quarters_m``.
         """
-        for o in obstacles:
-            if not o.active:
+        return self.needs_action_of((o.active, o.encounter, o.tcpa_s, o.range_m) for o in obstacles)
+
+    def needs_action_of(self, items: Iterable[tuple[bool, str, float, float]]) -> bool:
+        """:meth:`needs_action` of the obstacles' (active, encounter, tcpa_s, range_m)."""
+        for active, encounter, tcpa_s, range_m in items:
+            if not active:
                 continue
-            if o.encounter in ("crossing_stand_on", "overtaken"):
+            if encounter in ("crossing_stand_on", "overtaken"):
                 cfg = self.config
-                if (o.tcpa_s < cfg.standon_action_tcpa_s or o.range_m < cfg.close_quarters_m
-                        or o.range_m < cfg.standon_action_range_m):
+                if (tcpa_s < cfg.standon_action_tcpa_s or range_m < cfg.close_quarters_m
+                        or range_m < cfg.standon_action_range_m):
                     return True
             else:
                 return True

@@ -333,6 +333,17 @@ def step(X, P, S_route, S_reroute, pos, sog, cog, hdg, yr, spd, t, gnss_ok, shaf
     return 0, rudder, rpm, psi_g, psi_ref, u_d
 
 
+@njit(cache=True)
+def steer(X, P, S_route, S_reroute, shaft_rpm):  # noqa: ANN001, ANN201
+    """:func:`step` after the filter (a step whose filter update and scan ran in Python): guidance and control,
+    with :func:`step`'s results."""
+    psi_d, u_d, is_heading, test_line, psi_goal = guide(X, P, S_route, S_reroute)
+    if test_line:
+        return 1, psi_d, u_d, psi_goal, math.nan, math.nan
+    rudder, rpm, psi_g, psi_ref = control(X, P, psi_d, u_d, is_heading, shaft_rpm)
+    return 0, rudder, rpm, psi_g, psi_ref, u_d
+
+
 Q_NX, Q_NP, Q_NROUTE, Q_NREROUTE, Q_TARGETS, Q_LAST_SCAN, Q_PERIOD, Q_LAST_TICK, Q_GUIDANCE, Q_DESIRED, Q_SPEED = range(11)
 Q_HEADER = 11
 """The quiet-step state (``BaselineStack.quiet_kernel``): this header, then X, P, the route's and the reroute's

@@ -18,7 +18,22 @@ import numpy as np
 import pytest
 from pytest_mass_baseline.awareness import closes_ahead
 from pytest_mass_baseline.cdca import GIVE_WAY, CDCAConfig, Decision, Obstacle, VelocityObstacleCDCA
-from pytest_mass_baseline.cdca_kernels import pairwise_sum
+from pytest_mass_baseline.cdca_kernels import (
+    ACTIVE,
+    CQ,
+    ENC,
+    ENCOUNTER_CODE,
+    FORBID,
+    MIN_RANGE,
+    PE,
+    PN,
+    REF,
+    SIGMA,
+    TCPA_NOW,
+    VE,
+    VN,
+    pairwise_sum,
+)
 from pytest_mass_baseline.velocity_obstacles import (
     candidate_delay,
     obstacle_terms,
@@ -220,7 +235,8 @@ def test_every_decision_of_a_run_equals_the_former_form(case: str, weather: str 
         old = _Former(self.config, self.grid)
         old.lateral_m = self.lateral_m
         old.prev_course_rad, old.prev_speed_mps = self.prev_course_rad, self.prev_speed_mps
-        want = _Former.decide(old, *args, **kwargs)
+        # the scan passes its obstacles as rows (session 8): the former form gets the Obstacle objects they are
+        want = _Former.decide(old, *args[:3], _obstacles_of(args[3]), *args[4:], **kwargs)
         got = compiled(self, *args, **kwargs)
         seen.append(_same(got, want) and (self.prev_course_rad, self.prev_speed_mps)
                     == (old.prev_course_rad, old.prev_speed_mps))
@@ -230,6 +246,18 @@ def test_every_decision_of_a_run_equals_the_former_form(case: str, weather: str 
     pytest_mass.run(case, weather=weather)
     assert len(seen) > 100, len(seen)  # the CDCA decided on many scans
     assert all(seen), f"{seen.count(False)} of {len(seen)} decisions differ"
+
+
+def _obstacles_of(rows: np.ndarray | list[Obstacle]) -> list[Obstacle]:
+    """The obstacles (N, N_COLS) rows stand for (``VelocityObstacleCDCA._rows`` backwards; an encounter the rows code
+    as 0 is "none", which the planner treats as "overtaken" and "restricted_visibility"; TCPA and range are not
+    in the rows: the planner does not read them)."""
+    if not isinstance(rows, np.ndarray):
+        return rows
+    names = {code: name for name, code in ENCOUNTER_CODE.items()}
+    return [Obstacle((r[PE], r[PN]), (r[VE], r[VN]), r[SIGMA], names.get(r[ENC], "none"), bool(r[ACTIVE]),
+                     math.nan, math.nan, int(r[FORBID]), r[REF], r[TCPA_NOW], bool(r[CQ]), r[MIN_RANGE])
+            for r in rows.tolist()]
 
 
 def _random_obstacles(rng: np.random.Generator, n: int) -> list[Obstacle]:

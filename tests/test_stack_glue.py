@@ -111,3 +111,35 @@ def test_every_awareness_update_of_a_run_equals_the_former_one(case: str, weathe
     monkeypatch.setattr(Awareness, "update", update)
     pytest_mass.run(case, weather=weather)
     assert len(armed) > 100 and any(armed) and not all(armed)
+
+
+@pytest.mark.parametrize(("case", "weather"), [
+    ("scenarios/imazu/imazu_14.yaml", "moderate"),
+    ("scenarios/sensors/fog_crossing.yaml", None),  # restricted visibility: the Rule 19 encounters
+    ("benchmarks/open_sea/open_sea_030.yaml", None),
+])
+def test_obstacle_rows_equal_the_rows_of_the_former_obstacles(case: str, weather: str | None,
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """``cdca.obstacle_rows`` (the scan's CDCA input without objects, session 8) = ``VelocityObstacleCDCA._rows``
+    of the ``Obstacle`` objects the scan built before, on every decision of real runs, bit for bit."""
+    from pytest_mass_baseline import baseline
+    from pytest_mass_baseline.cdca import Obstacle, VelocityObstacleCDCA
+    from pytest_mass_baseline.visibility import rule19_encounter
+
+    new_rows = baseline.obstacle_rows
+    calls: list[bool] = []
+
+    def rows(seen, X, sigma, restricted):  # noqa: ANN001, ANN202
+        got = new_rows(seen, X, sigma, restricted)
+        former = [Obstacle((x[0], x[1]), (x[2], x[3]), sig, rule19_encounter(a.encounter, restricted), a.active,
+                           a.tcpa_s, a.range_m, a.forbid_side, a.ref_course_rad, a.tcpa_now_s, a.close_quarters,
+                           a.min_range_m) for a, x, sig in zip(seen, X.tolist(), sigma.tolist(), strict=True)]
+        want = VelocityObstacleCDCA._rows(former)
+        assert got.dtype == want.dtype and got.shape == want.shape and got.tobytes() == want.tobytes()
+        calls.append(restricted)
+        return got
+
+    monkeypatch.setattr(baseline, "obstacle_rows", rows)
+    pytest_mass.run(case, weather=weather)
+    assert len(calls) > 10
+    assert any(calls) or "fog" not in case  # the fog case decides in restricted visibility
