@@ -45,21 +45,15 @@ from .track_kernels import (
     I_ID,
     I_MISSES,
     I_NHIST,
-    predict_all,
     update_detection,
 )
 from .tracker_scan import (
-    C_AMP,
-    C_ASG,
     C_R,
-    C_SIGV,
-    C_VEL,
-    C_VOK,
-    C_Z,
     apply_scan,
     columns,
     detections,
     initiate_scan,
+    revive,
     scan_tracks,
     start_scan,
 )
@@ -450,50 +444,24 @@ class Tracker:
         an unassigned detection comes back under its old id; returns those, in order."""
         cfg = self.config
         back: list[Track] = []
-        self._lost = [trk for trk in self._lost if t - trk.t_lost_s <= cfg.revive_window_s]
-        if self._lost and len(M):
-            if self._lost_t is not None and t > self._lost_t:
-                F, Q = self._cv(t - self._lost_t)
-                old = [trk for trk in self._lost if trk.t_lost_s < t]
-                if old:  # x = F x, P = F P F' + Q
-                    x, P = predict_all(np.array([trk.kf.x for trk in old]), np.array([trk.kf.P for trk in old]), F, Q)
-                    for k, trk in enumerate(old):
-                        trk.kf.x, trk.kf.P = x[k], P[k]
-            z, R = M[:, C_Z:C_Z + 2], M[:, C_R:C_R + 4].reshape(-1, 2, 2)
-            lost = list(self._lost)
-            # the detections each lost track can gate with (the pre-test of _associate): the nearest free candidate
-            # by d2 is among them whenever it gates
-            Pl = np.array([trk.kf.P[:2, :2] for trk in lost])
-            li, lj = gate_screen(z[None, :, :] - np.array([trk.kf.x[:2] for trk in lost])[:, None, :],
-                                 Pl[:, 0, 0] + Pl[:, 1, 1], R[:, 0, 0] + R[:, 1, 1], 2.0 * cfg.gate_chi2)
-            near: list[list[int]] = [[] for _ in lost]
-            for n, j in zip(li.tolist(), lj.tolist(), strict=True):
-                near[n].append(j)
-            free = ((M[:, C_ASG] == 0.0) & (M[:, C_AMP] >= 0.0)).tolist()
-            n_free = sum(free)
-            for n, trk in enumerate(lost):
-                if not n_free:
-                    break
-                cand = np.array([j for j in near[n] if free[j]], np.int64)
-                if not len(cand):
-                    continue
-                # S = H P H' + R
-                S = trk.kf.P[None, :2, :2] + R[cand]
-                # y = z - H x
-                y = z[cand] - trk.kf.x[None, :2]
-                # d2 = y' S^-1 y  (gate: d2 <= gate_chi2), nearest candidate
-                d2, det = _mahalanobis2(y, S)
-                k = int(np.argmin(d2))
-                if d2[k] <= cfg.gate_chi2:
-                    j = int(cand[k])
-                    self._update_track(trk, z[j], R[j], M[j, C_VEL:C_VEL + 2], bool(M[j, C_VOK]),
-                                       float(M[j, C_SIGV]))
+        self._lost = lost = [trk for trk in self._lost if t - trk.t_lost_s <= cfg.revive_window_s]
+        if lost and len(M):
+            pred = self._lost_t is not None and t > self._lost_t
+            F, Q = self._cv(t - self._lost_t) if pred else self._cv(0.0)
+            old = [pred and trk.t_lost_s < t for trk in lost]
+            # x = F x, P = F P F' + Q of the old ones; the detections each lost track can gate with (gate_screen, the
+            # pre-test of the association), in order the nearest free candidate by d2 (_mahalanobis2, S = H P H' + R,
+            # y = z - H x) if d2 <= gate_chi2: _update_track with it (one kernel)
+            X, P, js = revive(np.array([trk.x for trk in lost]), np.array([trk.P for trk in lost]), np.array(old), F,
+                              Q, M, 2.0 * cfg.gate_chi2, cfg.gate_chi2)
+            for k, (trk, j) in enumerate(zip(lost, js.tolist(), strict=True)):
+                if j >= 0 or old[k]:
+                    trk.kf.x, trk.kf.P = X[k], P[k]
+                if j >= 0:
                     trk.misses, trk.llr, trk.t_s = 0, trk.llr_peak, t
-                    M[j, C_ASG] = 1.0
-                    free[j] = False
-                    n_free -= 1
-                    self._lost.remove(trk)
                     back.append(trk)
+            if back:
+                self._lost = [trk for trk in lost if trk not in back]
         self._lost_t = t
         return back
 

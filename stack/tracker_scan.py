@@ -24,7 +24,7 @@ from numba import njit
 from pytest_mass import interfaces
 
 from .scan_kernels import amplitude_clip, drop_stale_cache, measurements
-from .track_kernels import apply_pairs, initiate, start_tracks, track_scan
+from .track_kernels import apply_pairs, initiate, predict_all, start_tracks, track_scan, update_detection
 
 _HERE = Path(__file__).parent
 drop_stale_cache(__file__, interfaces.__file__, *(str(_HERE / f) for f in ("scan_kernels.py", "track_kernels.py",
@@ -244,3 +244,52 @@ def start_scan(Xs, Ps, Fs, Is, Xv, Pv, Fv, Iv, Mp, pr01, M, rows, cols, d2, det,
     Xn, Pn, llr = start_tracks(pz, pR, pv, pok, pamp, pr01, np.arange(Mp.shape[0]), rows, var_v, js, d2, det, F, Q,
                                z, R, vel, v_ok, sv2, beta, amp, prm[3], prm[4], prm[5])
     return _assemble(Xs, Ps, Fs, Is, Xv, Pv, Fv, Iv, Xn, Pn, llr, free, cols, M, next_id, t)
+
+
+@njit(cache=True)
+def revive(X, P, pred, F, Q, M, bound, gate):  # pragma: no cover - jit
+    """``Tracker._revive`` of the lost tracks ``X``, ``P`` (in order) against the free detections of ``M`` (unused,
+    amplitude LLR >= 0): those with ``pred`` predicted (``track_kernels.predict_all``); the candidates of each
+    (``fusion.gate_screen``: |y|^2 not above ``bound`` (trace P + trace R)); in order, while free detections
+    remain, the nearest candidate by d2 (``fusion._mahalanobis2`` of S = P + R, NumPy's argmin: the first minimum,
+    or the first NaN) if d2 <= ``gate``: ``update_detection`` with it (Python's sig_v ** 2 of ``M``), the detection
+    marked used. Returns every track's final x, P and its detection (-1: not revived)."""
+    n, D = X.shape[0], M.shape[0]
+    Xp, Pp = predict_all(X, P, F, Q)
+    Xo, Po = X.copy(), P.copy()
+    for k in range(n):
+        if pred[k]:
+            Xo[k], Po[k] = Xp[k], Pp[k]
+    js = np.full(n, -1, np.int64)
+    free = np.empty(D, np.bool_)
+    n_free = 0
+    for j in range(D):
+        free[j] = M[j, C_ASG] == 0.0 and M[j, C_AMP] >= 0.0
+        n_free += free[j]
+    near = np.zeros((n, D), np.bool_)  # the pre-test on the states before any revival
+    for k in range(n):
+        tr_a = Po[k, 0, 0] + Po[k, 1, 1]
+        for j in range(D):
+            y0, y1 = M[j, C_Z] - Xo[k, 0], M[j, C_Z + 1] - Xo[k, 1]
+            near[k, j] = not (y0 * y0 + y1 * y1 > bound * (tr_a + (M[j, C_R] + M[j, C_R + 3])))
+    z, R, vel, v_ok, _sig, sv2, _beta, _amp, _rng, _asg = columns(M)
+    for k in range(n):
+        if n_free == 0:
+            break
+        best, kb = np.inf, -1
+        for j in range(D):
+            if not (near[k, j] and free[j]):
+                continue
+            s00, s01 = Po[k, 0, 0] + R[j, 0, 0], Po[k, 0, 1] + R[j, 0, 1]
+            s10, s11 = Po[k, 1, 0] + R[j, 1, 0], Po[k, 1, 1] + R[j, 1, 1]
+            y0, y1 = z[j, 0] - Xo[k, 0], z[j, 1] - Xo[k, 1]
+            dd = (s11 * (y0 * y0) - 2.0 * s01 * y0 * y1 + s00 * (y1 * y1)) / (s00 * s11 - s01 * s10)
+            if kb < 0 or (best == best and (dd != dd or dd < best)):  # np.argmin: the first minimum or NaN
+                best, kb = dd, j
+        if kb >= 0 and best <= gate:
+            Xo[k], Po[k] = update_detection(Xo[k], Po[k], z[kb], R[kb], vel[kb], v_ok[kb], sv2[kb])
+            js[k] = kb
+            M[kb, C_ASG] = 1.0
+            free[kb] = False
+            n_free -= 1
+    return Xo, Po, js
