@@ -259,9 +259,9 @@ class Awareness:
             upper = d_eff + k_sigma * sig
             lower = d_eff - k_sigma * sig
             if not a.active:
-                mature = getattr(trk, "hits", min_hits) >= min_hits
-                arm = mature and rng < max_range and 0.0 < tcpa < t_max and (
-                    upper < d_safe or (tcpa < t_urgent and lower < d_safe))
+                # mature (hits >= min_hits) tested last: the same truth value, the track's hits read less often
+                arm = rng < max_range and 0.0 < tcpa < t_max and (
+                    upper < d_safe or (tcpa < t_urgent and lower < d_safe)) and getattr(trk, "hits", min_hits) >= min_hits
                 a.on_count = a.on_count + 1 if arm else 0
                 geometry = GEOMETRIES[int(c)]
                 a.encounter = geometry if (tcpa > 0.0 and lower < d_release) else "none"
