@@ -256,8 +256,9 @@ def _crossed_ahead(
     """First sample in i0..i1 where the own ship crosses the target's heading line ahead of it."""
     d = own_pos[i0 : i1 + 1] - tgt_pos[i0 : i1 + 1]
     h = tgt_hdg[i0 : i1 + 1]
-    along = d[:, 0] * np.sin(h) + d[:, 1] * np.cos(h)
-    side = np.sign(d[:, 0] * np.cos(h) - d[:, 1] * np.sin(h))  # + = starboard of the target's track
+    sin_h, cos_h = np.sin(h), np.cos(h)
+    along = d[:, 0] * sin_h + d[:, 1] * cos_h
+    side = np.sign(d[:, 0] * cos_h - d[:, 1] * sin_h)  # + = starboard of the target's track
     for k in np.flatnonzero(side[1:] * side[:-1] <= 0.0):
         if along[k + 1] > 0.0 and (side[k] != 0.0 or side[k + 1] != 0.0):
             return i0 + int(k) + 1, float(along[k + 1])

@@ -105,9 +105,12 @@ def send_chunk(rec: rr.RecordingStream, entity: str, timeline: str, times_s: np.
 
 
 def message_arrays(message: Any) -> dict[rr.ComponentDescriptor, pa.Array]:
-    """The components of an archetype (or other ``AsComponents``) as rerun's ``log`` sends them."""
+    """The components of an archetype (or other ``AsComponents``, or an iterable of described component
+    batches) as rerun's ``log`` sends them (a batch without data left out, the first of a repeated
+    descriptor kept)."""
     out: dict[rr.ComponentDescriptor, pa.Array] = {}
-    for batch in message.as_component_batches():
+    batches = message.as_component_batches() if hasattr(message, "as_component_batches") else message
+    for batch in batches:
         array = batch.as_arrow_array()
         if array is not None:
             out.setdefault(batch.component_descriptor(), array)
@@ -122,6 +125,19 @@ def log_message(rec: rr.RecordingStream, entity: str, components: dict[rr.Compon
 def log_static(rec: rr.RecordingStream, entity: str, message: Any) -> None:
     """``rec.log(entity, message, static=True)`` for an archetype."""
     log_message(rec, entity, message_arrays(message))
+
+
+class MessageLog:
+    """A stream as blueprints log themselves into it (``Blueprint._log_to_stream`` calls only ``log``):
+    ``rec.log(entity, message, static=...)`` through :func:`message_arrays` and the native call, at the
+    stream's current time (``set_time`` on the stream itself)."""
+
+    def __init__(self, rec: rr.RecordingStream) -> None:
+        self._native = rec.to_native()
+
+    def log(self, entity: str, message: Any, static: bool = False) -> None:
+        """``rec.log(entity, message, static=static)``."""
+        rerun_bindings.log_arrow_msg(entity, components=message_arrays(message), static_=static, recording=self._native)
 
 
 def send_property(rec: rr.RecordingStream, name: str, values: dict[str, pa.Array]) -> None:

@@ -27,13 +27,15 @@ import rerun as rr
 import rerun_bindings
 from rerun.recording_stream import RecordingStream
 
+from pytest_mass.record.arrow import MessageLog
+
 
 def _blueprint_stream(application_id: str, blueprint: Any) -> tuple[RecordingStream, Any]:
     """(the blueprint's own stream, its memory storage) of ``blueprint`` (a BlueprintLike)."""
     stream = RecordingStream._from_native(rerun_bindings.new_blueprint(
         application_id=application_id, make_default=False, make_thread_default=False, default_enabled=True))
     stream.set_time("blueprint", sequence=0)
-    blueprint.to_blueprint()._log_to_stream(stream)
+    blueprint.to_blueprint()._log_to_stream(MessageLog(stream))  # the same messages as into the stream
     return stream, stream.memory_recording().storage
 
 
