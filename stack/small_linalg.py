@@ -53,18 +53,41 @@ def fma(typingctx, a, b, c):  # noqa: ARG001 - numba's intrinsic signature
     return sig, codegen
 
 
-@njit(cache=True)
-def matmul_to(A, B, C):  # pragma: no cover - jit
-    """``C[:] = A @ B`` of 2-D float64 arrays (any layout; ``C`` overlaps neither): each entry a fused
-    multiply-add chain over k from +0.0. Writing into ``C`` saves the allocation (~0.3 us in numba)."""
-    n, k = A.shape
-    m = B.shape[1]
+@njit(cache=True, inline="always")
+def _chains(A, B, C, n, k, m):  # pragma: no cover - jit
+    """``C[:n, :m] = A[:n, :k] @ B[:k, :m]``, each entry a fused multiply-add chain over k from +0.0 (inlined, so
+    constant sizes unroll: the independent chains interleave, each in its own order)."""
     for i in range(n):
         for j in range(m):
             acc = 0.0
             for p in range(k):
                 acc = fma(A[i, p], B[p, j], acc)
             C[i, j] = acc
+
+
+@njit(cache=True)
+def matmul_to(A, B, C):  # pragma: no cover - jit
+    """``C[:] = A @ B`` of 2-D float64 arrays (any layout; ``C`` overlaps neither): each entry a fused
+    multiply-add chain over k from +0.0 (:func:`_chains`, with constant sizes where they are 2 or 4: twice as
+    fast, the same operations). Writing into ``C`` saves the allocation (~0.3 us in numba)."""
+    n, k = A.shape
+    m = B.shape[1]
+    if n == 4 and k == 4 and m == 4:
+        _chains(A, B, C, 4, 4, 4)
+    elif n == 4 and k == 4 and m == 2:
+        _chains(A, B, C, 4, 4, 2)
+    elif n == 4 and k == 2 and m == 2:
+        _chains(A, B, C, 4, 2, 2)
+    elif n == 4 and k == 2 and m == 4:
+        _chains(A, B, C, 4, 2, 4)
+    elif n == 2 and k == 4 and m == 2:
+        _chains(A, B, C, 2, 4, 2)
+    elif n == 2 and k == 4 and m == 4:
+        _chains(A, B, C, 2, 4, 4)
+    elif n == 2 and k == 2 and m == 2:
+        _chains(A, B, C, 2, 2, 2)
+    else:
+        _chains(A, B, C, n, k, m)
 
 
 @njit(cache=True)
@@ -121,6 +144,17 @@ def joseph(I_KH, P, K, R, out, T):  # pragma: no cover - jit
     n, m = K.shape
     matmul_to(I_KH, P, T[:, :n])  # I_KH @ P
     matmul_to(K, R, T[:, n:n + m])  # K @ R
+    if n == 4 and m == 2:
+        _joseph_sum(I_KH, K, out, T, 4, 2)
+    elif n == 4 and m == 4:
+        _joseph_sum(I_KH, K, out, T, 4, 4)
+    else:
+        _joseph_sum(I_KH, K, out, T, n, m)
+
+
+@njit(cache=True, inline="always")
+def _joseph_sum(I_KH, K, out, T, n, m):  # pragma: no cover - jit
+    """:func:`joseph`'s ``out = T[:, :n] @ I_KH.T + T[:, n:] @ K.T``, entry by entry (inlined: constant sizes)."""
     for i in range(n):
         for j in range(n):
             a = 0.0
@@ -238,7 +272,16 @@ def inv_to(S, B, a, piv):  # pragma: no cover - jit
     n = S.shape[0]
     if not ((n == 2 or n == 4) and S.shape[1] == n and _finite(S) and _lu_to(S, a, piv)):
         B[:, :] = np.linalg.solve(np.ascontiguousarray(S), np.eye(n))
-        return
+    elif n == 4:
+        _inv_lu(B, a, piv, 4)
+    else:
+        _inv_lu(B, a, piv, 2)
+
+
+@njit(cache=True, inline="always")
+def _inv_lu(B, a, piv, n):  # pragma: no cover - jit
+    """:func:`inv_to` after the factorisation: the row interchanges of I, then dtrsm forward and backward (inlined:
+    constant sizes)."""
     for i in range(n):
         for c in range(n):
             B[i, c] = 1.0 if i == c else 0.0
