@@ -319,8 +319,9 @@ class AisFusion:
         else:
             x = np.array([f.x for f in self.tracks], float).reshape(-1, 4)
             P = np.array([f.P for f in self.tracks], float).reshape(-1, 4, 4)
-        get = assessments.get  # position, velocity and covariance: views of the rows of the stacks
-        out = [TrackReport(f.track_id, p, v, c, True, *get(f.track_id, none))
-               for f, p, v, c in zip(self.tracks, x[:, :2], x[:, 2:], P, strict=True)]
+        get = assessments.get
+        pos, vel = x[:, :2], x[:, 2:]  # the reports' position and velocity: views of their rows
+        out = [TrackReport(f.track_id, pos[k], vel[k], P[k], True, *get(f.track_id, none))
+               for k, f in enumerate(self.tracks)]
         out += tracker.reports(tentative_only=True)
         return tuple(out)
