@@ -18,8 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
+from numba.np.random.distributions import random_standard_normal
+from numba.np.random.generator_core import next_double
 
 from pytest_mass.interfaces import wrap_angle
+from pytest_mass.sensors import bitgen as _bitgen_module
+from pytest_mass.sensors.bitgen import bitgen, pointers
 from pytest_mass.sensors.visibility import (
     CONTRAST_THRESHOLD,
     EYE_ACUITY_RAD,
@@ -29,8 +33,8 @@ from pytest_mass.sensors.visibility import (
 from pytest_mass.world.numba_cache import drop_stale_kernel_cache
 from pytest_mass.world.weather import Weather, visibility_from_lwc_m
 
-# _look_out compiles interfaces.wrap_angle into itself (see numba_cache)
-drop_stale_kernel_cache(__file__, wrap_angle.__code__.co_filename)
+# _look_out compiles interfaces.wrap_angle, _look_prep bitgen's functions into itself (see numba_cache)
+drop_stale_kernel_cache(__file__, wrap_angle.__code__.co_filename, _bitgen_module.__file__)
 _wrap = njit(wrap_angle)  # the project's one angle-wrap helper, compiled: on an array, the array form
 
 
@@ -95,6 +99,7 @@ class Lookout:
         self.params = params or LookoutParams()
         self.visibility_m = float(visibility_m)
         self._rng = rng
+        self._rng_ptrs = pointers(rng)  # the kernel draws from the generator's stream (bitgen.py)
         heights = np.asarray(target_heights_m, dtype=float).reshape(-1)
         contrasts = np.ones_like(heights) if inherent_contrasts is None else \
             np.asarray(inherent_contrasts, dtype=float).reshape(-1)
@@ -139,39 +144,45 @@ class Lookout:
         """This step's sightings as lists (target indices, bearings, ranges), None between looks: what
         :meth:`step` returns, without the objects. The draws: one uniform per target (seen or not), then
         the bearing errors and the range errors, one normal per target each (``Generator.normal(0, s)`` is
-        ``0 + s z``, so they come from one call); the arithmetic in :func:`_look_prep` and
+        ``0 + s z``, so they come from one stream of normals), drawn in :func:`_look_prep`; the arithmetic there and in
         :func:`_look_out` (with the one angle-wrap helper compiled) around NumPy's arctan2 and exp."""
         t = float(t_s)
         if t < self._next_look_s:
             return None
-        p, rng = self.params, self._rng
+        p = self.params
         nxt = self._next_look_s + p.look_period_s
         self._next_look_s = nxt if nxt > t else t + p.look_period_s
         tp = np.ascontiguousarray(target_positions_m, dtype=float).reshape(-1, 2)  # a kernel argument
-        k = tp.shape[0]
-        u = rng.random(k)
-        z = rng.standard_normal(2 * k)
-        rel, prep = _look_prep(tp, np.asarray(own_position_m, float).reshape(2), self.detection_range_m, p.pd_max,
-                               p.pd_ramp_frac, u, z, math.radians(p.bearing_sigma_deg), p.range_rel_sigma)
-        idx, out = _look_out(np.arctan2(rel[:, 0], rel[:, 1]), prep, np.exp(prep[3]), p.range_quantum_m)
+        prep = _look_prep(tp, np.asarray(own_position_m, float).reshape(2), self.detection_range_m, p.pd_max,
+                               p.pd_ramp_frac, self._rng_ptrs, math.radians(p.bearing_sigma_deg), p.range_rel_sigma)
+        idx, out = _look_out(np.arctan2(prep[4], prep[5]), prep, np.exp(prep[3]), p.range_quantum_m)
         return idx.tolist(), out[0].tolist(), out[1].tolist()
 
 
 @njit(cache=True, error_model="numpy")
-def _look_prep(tp, own, max_range_m, pd_max, ramp_frac, u, z, sigma_b, sigma_r):
-    """The targets relative to the own ship (k, 2), and rows (4, k): their range, whether they are seen (1.0 or 0.0:
-    u < Pd, :func:`detection_probability` element by element, the clip and the where with NaN as NumPy has them)
-    and the bearing and range errors 0 + sigma z (the first k normals, then the next k)."""
+def _look_prep(tp, own, max_range_m, pd_max, ramp_frac, rng_ptrs, sigma_b, sigma_r):
+    """Rows (6, k): the targets' range, whether they are seen (1.0 or 0.0: u < Pd, :func:`detection_probability`
+    element by element, the clip and the where with NaN as NumPy has them), the bearing and range errors
+    0 + sigma z (the first k normals, then the next k), and the targets east and north of the own ship (one array
+    out: each kernel output costs its own boxing). The draws, from the
+    generator of ``rng_ptrs`` (:func:`bitgen.pointers`): k uniforms u, then 2 k normals z (NumPy's ``random(k)``
+    and ``standard_normal(2 k)``, the same bits)."""
     k = tp.shape[0]
-    rel = np.empty((k, 2))
-    prep = np.empty((4, k))
+    bg = bitgen(rng_ptrs)
+    u = np.empty(k)
+    for j in range(k):
+        u[j] = next_double(bg)
+    z = np.empty(2 * k)
+    for j in range(2 * k):
+        z[j] = random_standard_normal(bg)
+    prep = np.empty((6, k))
     r = prep[0]
     nb = prep[2]
     nr = prep[3]
     for j in range(k):
-        rel[j, 0] = tp[j, 0] - own[0]
-        rel[j, 1] = tp[j, 1] - own[1]
-        r[j] = math.hypot(rel[j, 0], rel[j, 1])
+        prep[4, j] = tp[j, 0] - own[0]
+        prep[5, j] = tp[j, 1] - own[1]
+        r[j] = math.hypot(prep[4, j], prep[5, j])
         rmax = max_range_m[j]
         frac = (rmax - r[j]) / (ramp_frac * rmax)
         frac = frac if (frac != frac or frac > 0.0) else 0.0  # np.clip(x, 0, 1): NaN stays NaN
@@ -180,7 +191,7 @@ def _look_prep(tp, own, max_range_m, pd_max, ramp_frac, u, z, sigma_b, sigma_r):
         prep[1, j] = 1.0 if u[j] < pd else 0.0
         nb[j] = 0.0 + sigma_b * z[j]
         nr[j] = 0.0 + sigma_r * z[k + j]
-    return rel, prep
+    return prep
 
 
 @njit(cache=True, error_model="numpy")

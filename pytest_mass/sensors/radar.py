@@ -61,6 +61,7 @@ from pytest_mass.sensors.radar_profile import RadarProfile
 from pytest_mass.sensors.radar_scan_kernels import (
     candidates,
     detect_measure,
+    error_step,
     finish_drawn,
     measure_end,
     measure_front,
@@ -169,6 +170,7 @@ class ErrorState:
         self.range_bias_m = p.range_bias_sigma_m * b[0]
         self.bearing_bias_rad = math.radians(p.bearing_bias_sigma_deg) * b[1] + self.gyro_bias_rad * b[2]
         self.gyro = np.array([self.gyro_wander_rad * rng.standard_normal()])  # (1,): the scan's kernel steps it
+        self.rng_ptrs = pointers(rng)  # the kernels' draws from the radar's stream (bitgen.py)
         self.glint = np.zeros((0, 2))
         self.last_t_s: float | None = None
         self.cell_rms_m = p.range_resolution_m / math.sqrt(12.0) if p.range_quantised else 0.0
@@ -194,6 +196,13 @@ class ErrorState:
         dt = 0.0 if self.last_t_s is None else max(t_s - self.last_t_s, 0.0)
         self.last_t_s = t_s
         return dt
+
+    def advance(self, t_s: float, k: int) -> None:
+        """Step the gyro wander and the k targets' centroid offsets to scan time ``t_s`` (what a scan does first:
+        :meth:`since_last`, then ``radar_scan_kernels.error_step``, the draws from the radar's stream)."""
+        p = self.p
+        error_step(self.rng_ptrs, k, self.glint, self.gyro, self.since_last(t_s, k), p.glint_correlation_s,
+                   p.gyro_wander_time_s, self.gyro_wander_rad)
 
 
 class Radar:
@@ -354,66 +363,70 @@ class Radar:
         k = th.size
         dt = e.since_last(t_s, k)
         # 1. the error state's step, the clutter plots (their own stream) and the angles of one sin / cos: the
-        # headings and the plots' compass bearings
+        # headings, the plots' compass bearings and the roll
         clutter = self.clutter is not None
         out, n_c = scan_start(self._rng_ptrs, self._clutter_ptrs, self._clutter_lambda, self._clutter_cdf,
-                              self._clutter_range, p.range_resolution_m, th, float(heading), e.glint, e.gyro, dt,
-                              p.glint_correlation_s, p.gyro_wander_time_s, e.gyro_wander_rad, clutter)
-        if n_c:
-            ang, clutter_r, clutter_b = out[:k + n_c], out[k + n_c:k + 2 * n_c], out[k + 2 * n_c:]
-        else:
-            ang, clutter_r, clutter_b = th, _EMPTY, _EMPTY
+                              self._clutter_range, p.range_resolution_m, th, float(heading), float(roll), e.glint,
+                              e.gyro, dt, p.glint_correlation_s, p.gyro_wander_time_s, e.gyro_wander_rad, clutter)
+        na = k + n_c + 1
+        ang = out[:na]
+        clutter_r, clutter_b = (out[na:na + n_c], out[na + n_c:]) if n_c else (_EMPTY, _EMPTY)
         s_a, c_a = np.sin(ang), np.cos(ang)
         # 2. candidates within range whose ray crosses no other hull, then land (clutter spikes are not
         # ray-marched: they lie near the own ship)
         los = self._los
-        idx, aux, cand = candidates(own, tp, th, s_a, c_a, tl, tb, self._min_r, self._max_r, k > 1, self._gamma,
-                                    DKT_COEFF, los is None)
-        if los is not None:
+        idx, aux = candidates(own, tp, th, s_a, c_a, n_c, tl, tb, self._min_r, self._max_r, k > 1, self._gamma,
+                              DKT_COEFF, los is None)  # aux: rel (k, 2), rng_true (k,), uc (n, 2), cand (8, J)
+        off = 3 * k + 2 * n_c
+        if los is None:
+            cand = aux[off:].reshape(8, -1)
+        else:
             if idx.size:
                 idx = idx[np.asarray(los(own, tp[idx]), bool).reshape(-1)]
             cand = gather(idx, aux[2 * k:3 * k], aux[:2 * k].reshape(k, 2), th, tl, tb, self._gamma, DKT_COEFF)
         # 3. SNR (against noise plus mean clutter in the cell when clutter is modelled)
-        ai, bx = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range, self._interference, clutter)
-        aspect, ip = ai[0], ai[1]
-        sin_asp, cos_asp, pw = np.sin(aspect), np.cos(aspect), np.power(bx[0], bx[1])
+        j = idx.size
+        si = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range, self._interference, clutter)
+        aspect, ip = si[0, :j], si[1, :j]
+        sin_asp, cos_asp, pw = np.sin(aspect), np.cos(aspect), np.power(si[0, j:], si[1, j:])
         # 4. detection, 5. measurement
         if p.detection_model == "swerling1":  # the draws, the SNR and the detection in the kernel
-            prep, ids, cen = detect_measure(
+            prep = detect_measure(
                 self._rng_ptrs, self._rcs_k, pw, cand, sin_asp, cos_asp, ip, self._const, clutter, 2.0 * self._n,
                 float(2 * self._n), self._threshold2, p.detection_enabled, idx, aspect, s_a, c_a, e.glint, tp, own,
                 self._n, self._coherent, 2.0 * p.bandwidth_hz, self._beamwidth_rad, self._wavelength_m,
                 2.0 * p.dwell_s, p.glint_along_fraction, p.glint_across_fraction, p.range_sigma_floor_m,
                 self._floor_b_rad)
         else:
-            prep, ids, cen = self._albersheim_front(idx, cand, pw, sin_asp, cos_asp, ip, aspect, s_a, c_a, tp, own)
-        b_true = np.arctan2(cen[:, 0], cen[:, 1]) - heading
-        if roll and not p.antenna_roll_stabilised:
-            b_true = deck_bearing_rad(b_true, roll)
-        meas, bw = measure_end(ids, prep, cen, b_true, tv, vown, e.range_bias_m, p.range_quantised,
-                               p.range_resolution_m, e.bearing_bias_rad, e.gyro_rad, self._vu, e.cell_var_m2,
-                               self._range_bias_var, e.bias_var_b, clutter_b, float(heading))
-        cb = meas[6]  # heading + the detections' wrapped bearings (bw: theirs, then the clutter plots')
+            prep = self._albersheim_front(idx, cand, pw, sin_asp, cos_asp, ip, aspect, s_a, c_a, tp, own)
+        b_true = np.arctan2(prep[19], prep[20]) - heading
+        if roll and not p.antenna_roll_stabilised:  # deck_bearing_rad, the roll's cosine from the first np.cos
+            b_true = np.arctan2(np.sin(b_true) * c_a[na - 1], np.cos(b_true))
+        meas = measure_end(prep, b_true, tv, vown, e.range_bias_m, p.range_quantised, p.range_resolution_m,
+                           e.bearing_bias_rad, e.gyro_rad, self._vu, e.cell_var_m2, self._range_bias_var, e.bias_var_b,
+                           clutter_b, float(heading))
+        cb = meas[6, :prep.shape[1]]  # heading + the detections' wrapped bearings
         s_r, s_b, s_v = self._clutter_plot_sigmas() if n_c else (0.0, 0.0, 0.0)
-        uc = aux[3 * k:].reshape(n_c, 2)  # (rel (k, 2), rng_true (k,), uc (n, 2))
-        cols, vel, pos, idx_o, positive = finish_drawn(
-            self._rng_ptrs, float(t_s), ids, meas, bw, prep[1], np.sin(cb), np.cos(cb), own, self._hist_t,
-            self._hist_p, self._hist_i, self._depth, p.tracking_window_s, p.scan_period_s, clutter_r, uc,
+        uc = aux[3 * k:off].reshape(n_c, 2)
+        cols, vp, idx_o, positive = finish_drawn(
+            self._rng_ptrs, float(t_s), prep, meas, np.sin(cb), np.cos(cb), own, self._hist_t, self._hist_p,
+            self._hist_i, self._depth, p.tracking_window_s, p.scan_period_s, clutter_r, uc,
             uc @ vown if n_c else _EMPTY, s_r, s_b, s_v, self._snr_clutter, self._vu)
         if positive:
             snr_out = 10.0 * np.log10(cols[6])
         else:
             with np.errstate(divide="ignore"):
                 snr_out = 10.0 * np.log10(cols[6])
+        n_out = idx_o.size
         dets = RadarDetections(t_s=float(t_s), range_m=cols[0], bearing_rad=cols[1], range_rate_mps=cols[2],
-                               velocity_mps=vel, sigma_range_m=cols[3], sigma_bearing_rad=cols[4],
+                               velocity_mps=vp[:n_out], sigma_range_m=cols[3], sigma_bearing_rad=cols[4],
                                sigma_velocity_mps=cols[5], snr_db=snr_out)
-        return RadarScan(detections=dets, truth_index=idx_o, position_m=pos)
+        return RadarScan(detections=dets, truth_index=idx_o, position_m=vp[n_out:])
 
     def _albersheim_front(self, idx, cand, pw, sin_asp, cos_asp, ip, aspect, s_a, c_a, tp, own):
         """The realistic scan's SNR, detection and measurement front with Albersheim's detection (a uniform
         draw against the mean-SNR Pd, :meth:`_detect`): no fluctuation draws; the measurement noise, then the
-        detection draws, of the main stream."""
+        detection draws, of the main stream. ``radar_scan_kernels.measure_front``'s rows."""
         p, e = self.profile, self.errors
         noise = self.rng.standard_normal((3, idx.size))  # drawn for every candidate: streams pair across weathers
         snr, nonc = scan_snr(self._rcs_k, pw, cand, sin_asp, cos_asp, ip, self._const, self.clutter is not None,

@@ -276,11 +276,22 @@ def with_clutter(r_m, b_m, rr, vel, sr, sb, svel, snr, pos, ids, clutter_r, clut
     world position, the constant sigmas and SNR of the threshold, no velocity, truth index -1. Returns the
     rows (7, N) range, bearing, range rate, range / bearing / velocity sigma, SNR; velocity and position
     (N, 2); truth indices (N,)."""
+    n_out = ids.size + clutter_r.size
+    vel_o = np.empty((n_out, 2))
+    pos_o = np.empty((n_out, 2))
+    cols, idx_o = with_clutter_into(vel_o, pos_o, r_m, b_m, rr, vel, sr, sb, svel, snr, pos, ids, clutter_r,
+                                    clutter_b, uc, m, z, own, s_r, s_b, s_v, snr_c, vu, alias)
+    return cols, vel_o, pos_o, idx_o
+
+
+@njit(cache=True)
+def with_clutter_into(vel_o, pos_o, r_m, b_m, rr, vel, sr, sb, svel, snr, pos, ids, clutter_r, clutter_b, uc, m, z,
+                      own, s_r, s_b, s_v, snr_c, vu, alias):
+    """:func:`with_clutter` with the velocity and position rows written into ``vel_o`` and ``pos_o`` ((N, 2)
+    each); returns the rows (7, N) and the truth indices (N,)."""
     d = ids.size
     n = clutter_r.size
     cols = np.empty((7, d + n))
-    vel_o = np.empty((d + n, 2))
-    pos_o = np.empty((d + n, 2))
     idx_o = np.empty(d + n, np.int64)
     for i in range(d):
         cols[0, i] = r_m[i]
@@ -312,7 +323,7 @@ def with_clutter(r_m, b_m, rr, vel, sr, sb, svel, snr, pos, ids, clutter_r, clut
         pos_o[q, 0] = own[0] + uc[i, 0] * clutter_r[i]
         pos_o[q, 1] = own[1] + uc[i, 1] * clutter_r[i]
         idx_o[q] = -1
-    return cols, vel_o, pos_o, idx_o
+    return cols, idx_o
 
 
 @njit(cache=True)
