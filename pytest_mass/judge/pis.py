@@ -85,7 +85,9 @@ def compute_pis(trace: Trace, *, goal_m: np.ndarray, goal_radius_m: float, restr
     pis: dict[str, float | bool | int] = {}
 
     # --- passing distances
-    own_corners = hull_corners(pos, hdg, trace.own_length_m, trace.own_beam_m)
+    def own_corners(rows: slice | np.ndarray) -> np.ndarray:  # only where a target is near (element-wise: the same)
+        return hull_corners(pos[rows], hdg[rows], trace.own_length_m, trace.own_beam_m)
+
     r_own = math.hypot(trace.own_length_m / 2.0, trace.own_beam_m / 2.0)
     mpd_all, hull_all = math.inf, math.inf
     for k, tid in enumerate(trace.target_ids):
@@ -95,11 +97,11 @@ def compute_pis(trace: Trace, *, goal_m: np.ndarray, goal_radius_m: float, restr
         # the hull distance is at least the centre distance less both half diagonals, so only the steps
         # with d < (hull distance at the closest centres) + r_own + r_target can hold its minimum
         i = slice(i_min, i_min + 1)
-        hd_cpa = float(hull_distance_m(own_corners[i], hull_corners(trace.target_position_m[k][i],
+        hd_cpa = float(hull_distance_m(own_corners(i), hull_corners(trace.target_position_m[k][i],
                                                                     trace.target_heading_rad[k][i], t_len, t_beam))[0])
         near = d <= hd_cpa + r_own + math.hypot(t_len / 2.0, t_beam / 2.0) + 1e-6
         tc = hull_corners(trace.target_position_m[k][near], trace.target_heading_rad[k][near], t_len, t_beam)
-        hd = float(hull_distance_m(own_corners[near], tc).min())
+        hd = float(hull_distance_m(own_corners(near), tc).min())
         pis[f"mpd_m.{tid}"] = float(d[i_min])
         pis[f"mpd_hull_m.{tid}"] = hd
         mpd_all, hull_all = min(mpd_all, float(d[i_min])), min(hull_all, hd)
