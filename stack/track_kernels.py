@@ -6,7 +6,8 @@ is two kernel calls instead of the Python per-track work and the re-stacking of 
 ``update_many`` they replaced: :func:`track_scan` (prediction, gating, and when the GNN keeps exactly the gated
 pairs, :func:`apply_pairs`: the pairs' scores and Kalman updates, the clutter map, confirmation, deletion and the
 merge) and :func:`initiate` (the two-point initiation's gate and, likewise, :func:`start_tracks`); where gated
-pairs compete, ``linear_sum_assignment`` runs in Python between the two halves.
+pairs compete, ``linear_sum_assignment`` runs in Python between the two halves. Since session 8 the tracker calls
+them through ``tracker_scan`` (one packed array of the scan's detections, the stacks assembled there).
 
 The Kalman equations are filterpy's (``kalman.KalmanCV``) in the order of its ``@`` and ``np.linalg.solve(S, I)``,
 computed by ``small_linalg`` (session 7), whose products, inverse and solve round as the BLAS (gemv, gemm) and
