@@ -43,6 +43,7 @@ from .perstep import (
     unpack,
 )
 from .perstep import control as kernel_control
+from .perstep import filter_update as kernel_filter
 from .perstep import steer as kernel_steer
 from .perstep import step as kernel_step
 from .planning import GlobalPlanner, segment_free
@@ -232,12 +233,16 @@ class BaselineStack:
         if observation.sightings:
             self.visibility.ingest(observation.sightings)
         scan = observation.radar is not None or self.fusion.tick_due(t, self._last_scan_s, self.scan_period_s)
+        own = self.own
         if self._fast:
             if not scan:
                 return self._kernel_step(reading)
+            pe, pn = reading.position_m  # the filter compiled (perstep.filter_update), then the objects from the state
+            kernel_filter(self._x, self._p, pe, pn, reading.sog_mps, reading.cog_rad, reading.heading_rad,
+                          reading.yaw_rate_rps, reading.speed_mps, reading.t_s, getattr(reading, "gnss_valid", True))
             unpack(self)
-        own = self.own
-        own.update(reading)
+        else:
+            own.update(reading)
         if not self.started:
             self._start()
         if scan:

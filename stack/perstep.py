@@ -334,6 +334,12 @@ def step(X, P, S_route, S_reroute, pos, sog, cog, hdg, yr, spd, t, gnss_ok, shaf
 
 
 @njit(cache=True)
+def filter_update(X, P, pe, pn, sog, cog, hdg, yr, spd, t, gnss_ok):  # noqa: ANN001, ANN201
+    """:func:`step`'s filter alone (``OwnShipFilter.update``; a step with a scan, which runs in Python after it)."""
+    _filter(X, P, pe, pn, sog, cog, hdg, yr, spd, t, gnss_ok)
+
+
+@njit(cache=True)
 def steer(X, P, S_route, S_reroute, shaft_rpm):  # noqa: ANN001, ANN201
     """:func:`step` after the filter (a step whose filter update and scan ran in Python): guidance and control,
     with :func:`step`'s results."""
