@@ -1,7 +1,8 @@
 """``tracker_scan``'s kernels against the forms they replaced in ``fusion.Tracker`` (session 7), bit for bit, on random
 inputs with the edge cases the captured runs rarely reach (NaN detections, equal distances, no free detection).
 
-The whole tracker is compared with the former Python tracker on captured runs in ``tests/test_track_kernels.py``.
+The whole tracker is compared with the former Python tracker on captured runs in ``tests/test_track_kernels.py``, and
+here on synthetic scans in dense clutter (up to ~80 detections, empty scans).
 """
 
 from __future__ import annotations
@@ -114,3 +115,50 @@ def test_survivors_first_equals_the_former_cut() -> None:
         for got, arr in ((Xo, X), (Po, P), (Fo, Fl), (Io, In)):
             assert got.tobytes() == arr[order].tobytes()
         assert M[:, C_ASG].tolist() == assigned.astype(float).tolist() and count.tobytes() == new_count.tobytes()
+
+
+def _synthetic_scans(rng: np.random.Generator, n_scans: int) -> list:
+    """Scans of a few straight-running targets among dense clutter (up to ~120 detections, some scans empty,
+    radar velocities on some detections), for the tracker against the former one."""
+    from pytest_mass.interfaces import RadarDetections
+
+    n_tg = int(rng.integers(1, 6))
+    p0 = rng.uniform(-4000.0, 4000.0, (n_tg, 2))
+    v = rng.normal(0.0, 6.0, (n_tg, 2))
+    scans = []
+    for k in range(n_scans):
+        t = 2.5 * k
+        tg = p0 + v * t
+        tg = tg[rng.random(n_tg) < 0.85]
+        n_cl = int(rng.poisson(rng.choice([0.0, 5.0, 60.0])))
+        if rng.random() < 0.05:
+            tg, n_cl = tg[:0], 0
+        cl = rng.uniform(-1.0, 1.0, (n_cl, 2)) * rng.uniform(300.0, 6000.0, (n_cl, 1))
+        pos = np.vstack((tg + rng.normal(0.0, 8.0, tg.shape), cl))
+        d = len(pos)
+        vel = np.full((d, 2), np.nan)
+        has_v = rng.random(d) < 0.4
+        vel[has_v] = rng.normal(0.0, 5.0, (int(has_v.sum()), 2))
+        snr = np.concatenate((rng.uniform(18.0, 40.0, len(tg)), rng.uniform(12.0, 14.0, n_cl)))
+        scans.append(RadarDetections(t, np.hypot(pos[:, 0], pos[:, 1]), np.arctan2(pos[:, 0], pos[:, 1]),
+                                     np.zeros(d), vel, np.full(d, 7.5), np.full(d, 0.004), rng.uniform(0.3, 1.5, d),
+                                     snr))
+    return scans
+
+
+@needs_modelled_blas
+@pytest.mark.parametrize("seed", range(6))
+def test_tracker_equals_the_former_tracker_in_dense_clutter(seed: int) -> None:
+    """The packed scan (scratch arrays sized per scan, the assignment fallbacks, empty scans, many detections)
+    against the former Python tracker, the whole state after every scan."""
+    from pytest_mass_baseline.fusion import Tracker
+    from test_track_kernels import _FormerTracker, _same_float, _state
+
+    rng = np.random.default_rng(1900 + seed)
+    old, new = _FormerTracker(), Tracker()
+    for scan in _synthetic_scans(rng, 70):
+        for tr in (old, new):
+            tr.update(scan, 0.0, 0.0, 0.0)
+        a, b = _state(old), _state(new)
+        assert a[:6] == b[:6] and _same_float(a[6] if a[6] is not None else np.nan,
+                                              b[6] if b[6] is not None else np.nan), f"scan at {scan.t_s} s"
