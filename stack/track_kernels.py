@@ -111,12 +111,18 @@ def _minus_kh(K, H, I_KH, T):  # pragma: no cover - jit
 def _updated(x, P, K, y, R, I_KH, T):  # pragma: no cover - jit
     """The updated state ``x + K @ y`` and the Joseph-form covariance (new arrays; ``T`` the scratch)."""
     xo = np.empty(4)
+    Po = np.empty((4, 4))
+    _updated_to(x, P, K, y, R, I_KH, T, xo, Po)
+    return xo, Po
+
+
+@njit(cache=True)
+def _updated_to(x, P, K, y, R, I_KH, T, xo, Po):  # pragma: no cover - jit
+    """:func:`_updated` into ``xo`` and ``Po`` (overlapping no operand)."""
     matvec_to(K, y, xo)
     for i in range(4):
         xo[i] = x[i] + xo[i]  # x + K @ y
-    Po = np.empty((4, 4))
     joseph(I_KH, P, K, R, Po, T)
-    return xo, Po
 
 
 @njit(cache=True)
@@ -135,22 +141,23 @@ def _passes(v, m):  # pragma: no cover - jit
 
 
 @njit(cache=True)
-def _kf_update_selected(x, P, z, R, m):  # pragma: no cover - jit
+def _kf_update_selected_to(x, P, z, R, m, xo, Po, W, piv):  # pragma: no cover - jit
     """:func:`kf_update` with H = the first ``m`` rows of I (m = 2: [I 0], m = 4: I), its selector products
     H x, P H', H (P H') and K H taken as the entries they select where :func:`_passes` says BLAS gives exactly
     those (I - K H: the columns beyond m are I's whatever the sign of BLAS' zeros, 0 - (+-0) = +0); the other
     products and the inverse are ``small_linalg``'s, in one scratch array (numba's allocations cost ~0.3 us
-    each): W = [S | S^-1 | LU | K | I - K H | the Joseph form's scratch | y]."""
+    each): W = [S | S^-1 | LU | K | I - K H | the Joseph form's scratch | y] (4 x 29) and ``piv`` (4 integers) given,
+    the results into ``xo`` and ``Po`` (overlapping no operand)."""
     if not (_passes(x, m) and _passes(P, m)):
-        return kf_update(x, P, z, R, _HP if m == 2 else _I4)
-    W = np.empty((4, 29))
+        xo[:], Po[:] = kf_update(x, P, z, R, _HP if m == 2 else _I4)
+        return
     S, Si, LU, K, I_KH, T = W[:m, 0:m], W[:m, 4:4 + m], W[:m, 8:8 + m], W[:, 12:12 + m], W[:, 16:20], W[:, 20:24 + m]
     y = W[:m, 28]
     for i in range(m):
         y[i] = z[i] - x[i]  # z - H x
         for j in range(m):
             S[i, j] = P[i, j] + R[i, j]  # (P H')[:m] + R
-    inv_to(S, Si, LU, np.empty(m, np.int64))
+    inv_to(S, Si, LU, piv[:m])
     matmul_to(P[:, :m], Si, K)  # (P H') @ S^-1
     k_ok = True  # _passes(K, m)
     for i in range(4):
@@ -163,21 +170,33 @@ def _kf_update_selected(x, P, z, R, m):  # pragma: no cover - jit
                 I_KH[i, j] = _I4[i, j] - K[i, j] if j < m else _I4[i, j]  # I - K H
     else:
         _minus_kh(K, _HP if m == 2 else _I4, I_KH, T)
-    return _updated(x, P, K, y, R, I_KH, T)
+    _updated_to(x, P, K, y, R, I_KH, T, xo, Po)
 
 
 @njit(cache=True)
 def update_detection(x, P, z, R, vel, v_ok, sv2):  # pragma: no cover - jit
     """``Tracker._update_track``: the update with detection z (R) and, if ``v_ok``, its radar velocity (sigma^2
-    ``sv2``): z = [e, n, v_e, v_n], R = blockdiag(R, sv2 I), H = I; else z = [e, n], H = [I 0]."""
+    ``sv2``): z = [e, n, v_e, v_n], R = blockdiag(R, sv2 I), H = I; else z = [e, n], H = [I 0]. New arrays
+    (:func:`update_detection_to`)."""
+    xo, Po = np.empty(4), np.empty((4, 4))
+    update_detection_to(x, P, z, R, vel, v_ok, sv2, xo, Po, np.empty((4, 34)), np.empty(4, np.int64))
+    return xo, Po
+
+
+@njit(cache=True)
+def update_detection_to(x, P, z, R, vel, v_ok, sv2, xo, Po, U, piv):  # pragma: no cover - jit
+    """:func:`update_detection` into ``xo`` and ``Po`` (overlapping no operand), with the scratch ``U`` (4 x 34:
+    :func:`_kf_update_selected_to`'s W, then z and R of the velocity update) and ``piv`` (4 integers): a
+    scan's updates in its stacks without two new arrays each (~0.6 us per update)."""
     if v_ok:
-        zz = np.empty(4)
+        zz, RR = U[:, 29], U[:, 30:34]
         zz[0], zz[1], zz[2], zz[3] = z[0], z[1], vel[0], vel[1]
-        RR = np.zeros((4, 4))
+        RR[:, :] = 0.0
         RR[:2, :2] = R
         RR[2, 2] = RR[3, 3] = sv2
-        return _kf_update_selected(x, P, zz, RR, 4)
-    return _kf_update_selected(x, P, np.ascontiguousarray(z), np.ascontiguousarray(R), 2)
+        _kf_update_selected_to(x, P, zz, RR, 4, xo, Po, U[:, :29], piv)
+    else:
+        _kf_update_selected_to(x, P, np.ascontiguousarray(z), np.ascontiguousarray(R), 2, xo, Po, U[:, :29], piv)
 
 
 @njit(cache=True)
@@ -199,6 +218,7 @@ def apply_pairs(X, P, Fl, In, pi, pj, d2, det, z, R, vel, v_ok, sv2, beta, amp, 
     assigned = np.zeros(D, np.bool_)
     used_conf = np.zeros(D, np.bool_)
     ln_pd, ln_2pi, cap, ln_miss = prm[0], prm[1], prm[2], prm[3]
+    U, piv = np.empty((4, 34)), np.empty(4, np.int64)  # update_detection_to's scratch
     for k in range(pi.shape[0]):
         a, b = pi[k], pj[k]
         add = ln_pd - math.log(beta[b]) - ln_2pi - 0.5 * math.log(det[k]) - 0.5 * d2[k] + amp[b]
@@ -207,7 +227,7 @@ def apply_pairs(X, P, Fl, In, pi, pj, d2, det, z, R, vel, v_ok, sv2, beta, amp, 
         hit[a] = True
         assigned[b] = True
         used_conf[b] = Io[a, I_CONF] != 0
-        Xo[a], Po[a] = update_detection(X[a], P[a], z[b], R[b], vel[b], v_ok[b], sv2[b])
+        update_detection_to(X[a], P[a], z[b], R[b], vel[b], v_ok[b], sv2[b], Xo[a], Po[a], U, piv)
     # clutter map: counts per ring of the detections no confirmed track explains (np.histogram, last ring closed),
     # c = (1 - a) c + a n
     nb = edges.shape[0] - 1
@@ -417,6 +437,7 @@ def start_tracks(pz, pR, pv, pok, pamp, pr01sq, prest, rows, var_v, js, d2, det,
     Xo = np.empty((n, 4))
     Po = np.empty((n, 4, 4))
     llr = np.empty(n)
+    U, piv = np.empty((4, 34)), np.empty(4, np.int64)  # update_detection_to's scratch
     for k in range(n):
         j = js[k]
         lb = math.log(beta[j])
@@ -424,7 +445,7 @@ def start_tracks(pz, pR, pv, pok, pamp, pr01sq, prest, rows, var_v, js, d2, det,
         llr0 = ln_pd - lb - ln_2pi - 0.5 * math.log(pR[p, 0, 0] * pR[p, 1, 1] - pr01sq[rows[k]]) - 0.5 * 0.0 + pamp[p]
         v = llr0 + (ln_pd - lb - ln_2pi - 0.5 * math.log(det[k]) - 0.5 * d2[k] + amp[j])
         llr[k] = llr_max if llr_max < v else v  # Python's min(v, llr_max)
-        Xo[k], Po[k] = update_detection(X0[k], P0[k], z[j], R[j], vel[j], v_ok[j], sv2[j])
+        update_detection_to(X0[k], P0[k], z[j], R[j], vel[j], v_ok[j], sv2[j], Xo[k], Po[k], U, piv)
     return Xo, Po, llr
 
 
