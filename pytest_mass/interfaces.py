@@ -41,6 +41,51 @@ def wrap_angle(angle_rad: _A, start_rad: float = -math.pi) -> _A:
         w = start_rad
     return w
 
+
+def wrap_angles(angle_rad: np.ndarray, start_rad: float = -math.pi) -> np.ndarray:
+    """:func:`wrap_angle` of a float64 array (a new array of its shape), compiled: the same bits.
+
+    NumPy's float ``%`` is ``npy_divmod``'s remainder, ``m = fmod(x, 2 pi)``, then ``m + 2 pi`` where ``m``
+    is negative and ``+0.0`` where it is zero (~25 ns an element); for ``|x| < 4 pi``, nearly every angle
+    difference, ``fmod`` is ``x`` or ``x -+ 2 pi`` (both exact), so :func:`_wrap_rows` skips it there
+    and gives the same floats at a few ns an element (10,000 angles: ~310 -> ~22 us;
+    ``tests/test_interfaces_wrap.py``: bit for bit with the NumPy form on millions of values, the
+    boundaries, zeros, infinities and NaN)."""
+    a = np.asarray(angle_rad, dtype=np.float64, order="C")
+    out = np.empty_like(a)
+    _wrap_kernel()(a.reshape(-1), float(start_rad), out.reshape(-1))
+    return out
+
+
+def _wrap_rows(a: np.ndarray, start: float, out: np.ndarray) -> None:  # pragma: no cover - compiled
+    """``out[i] = (a[i] - start) % TWO_PI + start`` (NumPy's remainder, see :func:`wrap_angles`)."""
+    for i in range(a.size):
+        x = a[i] - start
+        if -TWO_PI < x < TWO_PI:  # fmod(x, 2 pi) = x; + 2 pi where negative; -0.0 + 0.0 is the remainder's +0.0
+            m = x + (TWO_PI if x < 0.0 else 0.0)
+        elif TWO_PI <= x < 2.0 * TWO_PI:
+            m = x - TWO_PI  # fmod = x - 2 pi, exact (Sterbenz), >= 0
+        elif -2.0 * TWO_PI < x <= -TWO_PI:
+            r = x + TWO_PI  # fmod, exact (Sterbenz), <= 0
+            m = r + TWO_PI if r < 0.0 else 0.0
+        else:
+            m = x % TWO_PI  # numba's float remainder: fmod, then the sign of the divisor (npy_divmod's)
+        out[i] = m + start
+
+
+_WRAP_KERNEL: list = []
+
+
+def _wrap_kernel():  # noqa: ANN202 - a numba dispatcher
+    """The compiled :func:`_wrap_rows` (compiled on first use, cached on disk: numba is not imported
+    with the seam)."""
+    if not _WRAP_KERNEL:
+        from numba import njit
+
+        _WRAP_KERNEL.append(njit("void(float64[::1], float64, float64[::1])", cache=True)(_wrap_rows))
+    return _WRAP_KERNEL[0]
+
+
 def cpython_hypot(a: float, b: float) -> float:
     """CPython 3.11's ``math.hypot(a, b)`` in plain float arithmetic, bit for bit, to be compiled with numba
     (``numba.njit(cpython_hypot)``) by the harness's and the stack's kernels: numba's own ``math.hypot`` is

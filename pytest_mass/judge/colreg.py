@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from pytest_mass.interfaces import wrap_angle
+from pytest_mass.interfaces import wrap_angles
 from pytest_mass.judge import colreg_scores as sc
 from pytest_mass.judge.colreg_roles import (
     DETECT_RANGE_M,
@@ -132,7 +132,7 @@ def _f(x: float) -> str:
 def _encounter(t: np.ndarray, geom: Geometry, hdg: np.ndarray, sog: np.ndarray, ep: Episode) -> _Enc:
     i0 = ep.i0
     ic = i0 + int(np.argmin(geom.range_m[i0 : ep.i_end + 1]))
-    dev = np.degrees(wrap_angle(hdg[i0 : ic + 1] - hdg[i0]))
+    dev = np.degrees(wrap_angles(hdg[i0 : ic + 1] - hdg[i0]))
     u = sog[i0 : ic + 1]
     moved = (np.abs(dev) >= sc.MIN_COURSE_CHANGE_DEG) | (np.abs(u - u[0]) >= sc.MIN_SPEED_CHANGE_MPS)
     hits = np.flatnonzero(moved)
@@ -304,7 +304,7 @@ def _rule17(e: _Enc, geom: Geometry, hdg: np.ndarray, safety: _Term, r4: float, 
     p_port = 0.0
     if n4 > n3:
         i3 = e.i0 + n3
-        dev3 = np.degrees(wrap_angle(hdg[i3 : e.i0 + n4] - hdg[i3]))
+        dev3 = np.degrees(wrap_angles(hdg[i3 : e.i0 + n4] - hdg[i3]))
         k = int(np.argmax(-dev3))
         port_side = float(geom.beta_rad[i3 + k]) < 0.0
         p_port = sc.wrong_turn_fraction(float(-dev3[k]), sc.APPARENT_COURSE_DEG) if port_side else 0.0
@@ -320,7 +320,7 @@ def _rule17(e: _Enc, geom: Geometry, hdg: np.ndarray, safety: _Term, r4: float, 
     p_17b = 0.0
     if n4 < rng.size and float(geom.dcpa_m[e.i0 + n4]) < r_nm:
         i4 = e.i0 + n4
-        dev4 = np.degrees(wrap_angle(hdg[i4 : e.ic + 1] - hdg[i4]))
+        dev4 = np.degrees(wrap_angles(hdg[i4 : e.ic + 1] - hdg[i4]))
         u4 = e.u[n4:]
         p_17b = sc.apparent_penalty(float(np.abs(dev4).max()), float(u4[0]), float(u4[0] - u4.min()))
         t_cpa = float(e.t[e.ic])

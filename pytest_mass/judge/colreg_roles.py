@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pytest_mass.interfaces import wrap_angle
+from pytest_mass.interfaces import wrap_angles
 
 if TYPE_CHECKING:
     from pytest_mass.judge.colreg import ColregResult
@@ -104,8 +104,8 @@ def relative_geometry(
     d = tgt_pos_m - own_pos_m
     range_m = np.hypot(d[:, 0], d[:, 1])
     bearing = np.arctan2(d[:, 0], d[:, 1])
-    beta = wrap_angle(bearing - own_hdg_rad)
-    alpha = wrap_angle(bearing + math.pi - tgt_hdg_rad)
+    beta = wrap_angles(bearing - own_hdg_rad)
+    alpha = wrap_angles(bearing + math.pi - tgt_hdg_rad)
     if own_velocity_mps is None:
         own_velocity_mps = velocity_mps(own_hdg_rad, own_sog_mps)
     dv = velocity_mps(tgt_hdg_rad, tgt_sog_mps) - own_velocity_mps

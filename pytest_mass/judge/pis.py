@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pytest_mass.interfaces import wrap_angle
+from pytest_mass.interfaces import wrap_angles
 from pytest_mass.judge.colreg import ColregResult, evaluate_trace
 from pytest_mass.judge.colreg_pis import colreg_pis, gate_exemptions
 from pytest_mass.judge.hull import hull_corners, hull_distance_m, segment_point_distance
@@ -119,7 +119,7 @@ def compute_pis(trace: Trace, *, goal_m: np.ndarray, goal_radius_m: float, restr
     # --- tracking of desired values (until the goal, when the run stops mattering)
     sl = slice(0, i_end + 1)
     pis["rmse_speed_mps"] = float(np.sqrt(np.mean((trace.own_sog_mps[sl] - trace.desired_speed_mps[sl]) ** 2)))
-    herr = wrap_angle(hdg[sl] - trace.desired_heading_rad[sl])
+    herr = wrap_angles(hdg[sl] - trace.desired_heading_rad[sl])
     pis["rmse_heading_deg"] = float(np.degrees(np.sqrt(np.mean(herr**2))))
 
     # --- depth
@@ -137,7 +137,7 @@ def compute_pis(trace: Trace, *, goal_m: np.ndarray, goal_radius_m: float, restr
     seg_d = segment_point_distance(pos[sl, None, :], a[None], b[None])  # (n, legs)
     leg = np.argmin(seg_d, axis=1)
     leg_course = np.arctan2(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])[leg]
-    pis["max_heading_deviation_deg"] = float(np.degrees(np.max(np.abs(wrap_angle(hdg[sl] - leg_course)))))
+    pis["max_heading_deviation_deg"] = float(np.degrees(np.max(np.abs(wrap_angles(hdg[sl] - leg_course)))))
 
     # --- collision-avoidance trigger
     episodes = ca_episodes(t, trace.ca_active)

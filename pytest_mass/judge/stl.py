@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 import rtamt
 
-from pytest_mass.interfaces import wrap_angle
+from pytest_mass.interfaces import wrap_angles
 from pytest_mass.judge.rowwise import row_norm
 from pytest_mass.judge.thresholds import Threshold
 from pytest_mass.trace import Trace
@@ -296,7 +296,7 @@ def signals_from_arrays(t_s: np.ndarray, *, heading_rad: np.ndarray | None = Non
             h = np.asarray(heading_rad, float)
             onset = np.maximum.accumulate(np.where(rise, np.arange(t.size), -1))
             ref = h[np.maximum(onset, 0)]
-            sig["heading_change"] = np.where(onset >= 0, np.degrees(np.abs(wrap_angle(h - ref))), 0.0)
+            sig["heading_change"] = np.where(onset >= 0, np.degrees(np.abs(wrap_angles(h - ref))), 0.0)
     if ukc_m is not None:
         sig["ukc"] = np.asarray(ukc_m, float)
     if speed_mps is not None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from pytest_mass.interfaces import wrap_angle
+from pytest_mass.interfaces import wrap_angles
 from pytest_mass.judge.rowwise import row_norm
 from pytest_mass.record.columns import log_scalars, log_series
 from pytest_mass.record.style import DESIRED_COLOR, OWN_COLOR, TARGET_COLORS, TRACK_COLORS, UKC_COLOR
@@ -15,7 +15,7 @@ from pytest_mass.trace import Trace
 
 def signed_deg(angle_rad: np.ndarray) -> np.ndarray:
     """Compass angles as signed degrees, so that courses near north do not jump 0 <-> 360."""
-    return np.degrees(wrap_angle(np.asarray(angle_rad, np.float64)))
+    return np.degrees(wrap_angles(np.asarray(angle_rad, np.float64)))
 
 
 def log_metrics(rec: rr.RecordingStream, trace: Trace, t: np.ndarray) -> None:
