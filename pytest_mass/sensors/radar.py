@@ -60,7 +60,6 @@ from pytest_mass.sensors.radar_kernels import (
 from pytest_mass.sensors.radar_profile import RadarProfile
 from pytest_mass.sensors.radar_scan_kernels import (
     candidates,
-    candidates_snr,
     detect_measure,
     error_step,
     finish_drawn,
@@ -368,34 +367,26 @@ class Radar:
         clutter = self.clutter is not None
         out, n_c = scan_start(self._rng_ptrs, self._clutter_ptrs, self._clutter_lambda, self._clutter_cdf,
                               self._clutter_range, p.range_resolution_m, th, float(heading), float(roll), e.glint,
-                              e.gyro, dt, p.glint_correlation_s, p.gyro_wander_time_s, e.gyro_wander_rad, clutter,
-                              own, tp)
+                              e.gyro, dt, p.glint_correlation_s, p.gyro_wander_time_s, e.gyro_wander_rad, clutter)
         na = k + n_c + 1
         ang = out[:na]
-        clutter_r, clutter_b = (out[na:na + n_c], out[na + n_c:na + 2 * n_c]) if n_c else (_EMPTY, _EMPTY)
+        clutter_r, clutter_b = (out[na:na + n_c], out[na + n_c:]) if n_c else (_EMPTY, _EMPTY)
         s_a, c_a = np.sin(ang), np.cos(ang)
         # 2. candidates within range whose ray crosses no other hull, then land (clutter spikes are not
-        # ray-marched: they lie near the own ship); 3. the SNR's inputs (against noise plus mean clutter in the cell
-        # when clutter is modelled). aux: rel (k, 2), rng_true (k,), uc (n, 2), then the candidates (8, J) and the
-        # SNR's inputs (2, 4 J) when there is no land
+        # ray-marched: they lie near the own ship)
         los = self._los
+        idx, aux = candidates(own, tp, th, s_a, c_a, n_c, tl, tb, self._min_r, self._max_r, k > 1, self._gamma,
+                              DKT_COEFF, los is None)  # aux: rel (k, 2), rng_true (k,), uc (n, 2), cand (8, J)
         off = 3 * k + 2 * n_c
-        if los is None:  # the bearings of all targets (NumPy's arctan2 computes each lane alone)
-            rel = na + 2 * n_c
-            idx, aux = candidates_snr(own, tp, th, s_a, c_a, n_c, tl, tb, self._min_r, self._max_r, k > 1,
-                                      self._gamma, DKT_COEFF, np.arctan2(out[rel:rel + k], out[rel + k:]),
-                                      self._clutter_range, self._interference, clutter)
-            j = idx.size
-            cand = aux[off:off + 8 * j].reshape(8, j)
-            si = aux[off + 8 * j:].reshape(2, 4 * j)
+        if los is None:
+            cand = aux[off:].reshape(8, -1)
         else:
-            idx, aux = candidates(own, tp, th, s_a, c_a, n_c, tl, tb, self._min_r, self._max_r, k > 1, self._gamma,
-                                  DKT_COEFF, False)
             if idx.size:
                 idx = idx[np.asarray(los(own, tp[idx]), bool).reshape(-1)]
             cand = gather(idx, aux[2 * k:3 * k], aux[:2 * k].reshape(k, 2), th, tl, tb, self._gamma, DKT_COEFF)
-            j = idx.size
-            si = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range, self._interference, clutter)
+        # 3. SNR (against noise plus mean clutter in the cell when clutter is modelled)
+        j = idx.size
+        si = snr_inputs(np.arctan2(cand[1], cand[2]), cand, self._clutter_range, self._interference, clutter)
         aspect, ip = si[0, :j], si[1, :j]
         sin_asp, cos_asp, pw = np.sin(aspect), np.cos(aspect), np.power(si[0, j:], si[1, j:])
         # 4. detection, 5. measurement

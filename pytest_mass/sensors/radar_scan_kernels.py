@@ -325,11 +325,11 @@ def error_step(main, k, glint, gyro, dt, glint_tau_s, gyro_tau_s, gyro_sigma_rad
 
 @njit(cache=True)
 def scan_start(main, clutter_gen, lam, cdf, range_m, resolution_m, th, heading, roll, glint, gyro, dt, glint_tau_s,
-               gyro_tau_s, gyro_sigma_rad, clutter, own, tp):
+               gyro_tau_s, gyro_sigma_rad, clutter):
     """:func:`error_step` of the k targets, and :func:`clutter_angles` with its draws: when ``clutter``, the plots'
     Poisson count (mean ``lam``) and 3 n uniforms of the clutter stream.
     Returns (out, n): out = :func:`clutter_angles`' angles (k + n + 1), the plots' ranges (n) and bow-relative
-    bearings (n), the targets east (k) and north (k) of the own ship (the arguments of the bearings' arctan2)."""
+    bearings (n)."""
     k = th.size
     error_step(main, k, glint, gyro, dt, glint_tau_s, gyro_tau_s, gyro_sigma_rad)
     n = 0
@@ -341,35 +341,11 @@ def scan_start(main, clutter_gen, lam, cdf, range_m, resolution_m, th, heading, 
         for i in range(3 * n):
             u[i] = next_double(cg)
     r, b, ang = clutter_angles(u, n, cdf, range_m, resolution_m, th, heading, roll)
-    na = k + n + 1
-    out = np.empty(na + 2 * n + 2 * k)
-    out[:na] = ang
-    out[na:na + n] = r
-    out[na + n:na + 2 * n] = b
-    for j in range(k):
-        out[na + 2 * n + j] = tp[j, 0] - own[0]
-        out[na + 2 * n + k + j] = tp[j, 1] - own[1]
+    out = np.empty(k + 3 * n + 1)
+    out[:k + n + 1] = ang
+    out[k + n + 1:k + 2 * n + 1] = r
+    out[k + 2 * n + 1:] = b
     return out, n
-
-
-@njit(cache=True)
-def candidates_snr(own, tp, th, sin_a, cos_a, n_c, lengths, beams, min_r, max_r, occlude, gamma, dkt_coeff, brg_all,
-                   clutter_range_m, interference, clutter):
-    """:func:`candidates` (no land to test) and :func:`snr_inputs` of the J candidates in one kernel: ``brg_all``
-    is NumPy's arctan2 of every target's position relative to the own ship (:func:`scan_start`'s), the candidates'
-    taken from it. Returns (idx, aux): aux is :func:`candidates`' array followed by :func:`snr_inputs`' (2, 4 J)."""
-    idx, aux = candidates(own, tp, th, sin_a, cos_a, n_c, lengths, beams, min_r, max_r, occlude, gamma, dkt_coeff,
-                          True)
-    j = idx.size
-    cand = aux[3 * tp.shape[0] + 2 * n_c:].reshape((8, j))
-    brg = np.empty(j)
-    for n in range(j):
-        brg[n] = brg_all[idx[n]]
-    si = snr_inputs(brg, cand, clutter_range_m, interference, clutter)
-    out = np.empty(aux.size + si.size)
-    out[:aux.size] = aux
-    out[aux.size:] = si.ravel()
-    return idx, out
 
 
 @njit(cache=True)
