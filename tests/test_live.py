@@ -34,12 +34,20 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _default_sigint() -> None:
+    """In the server's process before it starts: Ctrl-C (SIGINT, SIGQUIT) does what it does by default. A
+    session started in the background of a non-interactive shell (``pytest ... &``) ignores both, the
+    server would inherit that and never stop on the SIGINT that makes it save its file."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGQUIT, signal.SIG_DFL)
+
+
 @pytest.fixture
 def server(tmp_path: Path) -> Iterator[tuple[int, Path, subprocess.Popen]]:
     """A Rerun gRPC server on a free port that saves everything it receives to ``live.rrd``."""
     port, out = _free_port(), tmp_path / "live.rrd"
     proc = subprocess.Popen([rerun_cli(), "--port", str(port), "--save", str(out)], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
     deadline = time.monotonic() + 20.0
     while not is_listening("127.0.0.1", port) and time.monotonic() < deadline:
         assert proc.poll() is None, proc.stderr.read() if proc.stderr else "rerun --save exited"
