@@ -104,7 +104,7 @@ def log_scene(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, k: float,
         log_static(rec, f"{SCENE}/seabed", mesh)
     quad = np.array([[e0, n0, 0.0], [e1, n0, 0.0], [e1, n1, 0.0], [e0, n1, 0.0]])
     log_static(rec, f"{SCENE}/water", rr.Mesh3D(vertex_positions=quad, triangle_indices=[[0, 1, 2], [0, 2, 3]],
-                                        albedo_factor=WATER_SURFACE_COLOR))
+                                                albedo_factor=WATER_SURFACE_COLOR))
     own_draft = float(trace.own_draft_m)
     ships = [("own_ship", np.asarray(trace.own_position_m, np.float64), np.asarray(trace.own_heading_rad, np.float64),
               float(trace.own_length_m), float(trace.own_beam_m), own_draft, OWN_COLOR)]
@@ -126,4 +126,4 @@ def log_scene(rec: rr.RecordingStream, trace: Trace, t: np.ndarray, k: float,
         send(rec, ent, t[h], columns(rr.Transform3D, translation=np.c_[pos[h], np.zeros(len(h))], quaternion=quat))
         if len(pos) >= 2:
             log_static(rec, f"{SCENE}/tracks/{name}", rr.LineStrips3D([np.c_[pos[h], np.zeros(len(h))]],
-                                                              colors=[dim(color, 160)], radii=[-1.0]))
+                                                                      colors=[dim(color, 160)], radii=[-1.0]))

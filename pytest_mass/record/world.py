@@ -57,20 +57,19 @@ def hull_rows(t_s: np.ndarray, period_s: float = HULL_PERIOD_S) -> np.ndarray:
 
 def log_ship(rec: rr.RecordingStream, ent: str, t: np.ndarray, pos: np.ndarray, heading: np.ndarray,
              length_m: float, beam_m: float, color: tuple[int, int, int, int], label: str,
-             marker_m: float = 0.0, rows: np.ndarray | None = None) -> None:
-    """Position (every step); hull outline, heading marker and label anchor (every HULL_PERIOD_S:
-    ``rows``, :func:`hull_rows` of ``t`` if not given); the whole trajectory (static)."""
+             marker_m: float, rows: np.ndarray) -> None:
+    """Position (every step); hull outline, heading marker and label anchor at the steps ``rows`` (every
+    HULL_PERIOD_S: :func:`hull_rows` of ``t``); the whole trajectory (static)."""
     send(rec, ent, t, columns(rr.Points2D, positions=pos))
     log_style(rec, ent, rr.Points2D.from_fields, colors=[color], radii=[-3.0], labels=[label],
               show_labels=False)
-    h = hull_rows(t) if rows is None else rows
-    send(rec, f"{ent}/hull", t[h], columns(rr.LineStrips2D, strips=strips2d(hull_outline(pos[h], heading[h], length_m, beam_m))))
+    send(rec, f"{ent}/hull", t[rows], columns(rr.LineStrips2D, strips=strips2d(hull_outline(pos[rows], heading[rows], length_m, beam_m))))
     log_style(rec, f"{ent}/hull", rr.LineStrips2D.from_fields, colors=[color], radii=[-1.5])
     size = max(float(marker_m), float(length_m))
-    send(rec, f"{ent}/marker", t[h], columns(rr.LineStrips2D, strips=strips2d(heading_marker(pos[h], heading[h], size))))
+    send(rec, f"{ent}/marker", t[rows], columns(rr.LineStrips2D, strips=strips2d(heading_marker(pos[rows], heading[rows], size))))
     log_style(rec, f"{ent}/marker", rr.LineStrips2D.from_fields, colors=[color], radii=[-1.0])
-    anchor = pos[h] + np.array([1.1 * size, 0.0])
-    send(rec, f"{ent}/label", t[h], columns(rr.Points2D, positions=anchor))
+    anchor = pos[rows] + np.array([1.1 * size, 0.0])
+    send(rec, f"{ent}/label", t[rows], columns(rr.Points2D, positions=anchor))
     log_style(rec, f"{ent}/label", rr.Points2D.from_fields, colors=[color], radii=[0.0], labels=[label],
               show_labels=True)
     if len(pos) >= 2:

@@ -127,15 +127,16 @@ def hull_occlusion(p0: np.ndarray, p1: np.ndarray, centers: np.ndarray, headings
                     np.asarray(beams, float), np.asarray(targets, np.int64))
 
 
-def deck_bearing_rad(relative_bearing_rad, roll_rad):
+def deck_bearing_rad(relative_bearing_rad, roll_rad, cos_roll=None):
     """Bearing (from the bow) that an antenna turning in the deck plane reads for a target on the horizon at
     true relative bearing b when the ship is heeled by ``roll_rad`` phi about its fore-and-aft axis:
     b' = atan2(sin b cos phi, cos b) (the horizontal direction projected into the tilted plane). The error is
     about -(phi^2 / 4) sin 2b: zero on the cardinal relative bearings, largest on the quadrantal ones, even in
     phi, so it varies at twice the roll frequency (IMO A.823(19) App. 2: for a 10 deg roll the mean error is
-    0.22 deg with a 0.22 deg peak sine superimposed). Pitch is not in the 4-DOF plant and not applied."""
+    0.22 deg with a 0.22 deg peak sine superimposed). Pitch is not in the 4-DOF plant and not applied.
+    ``cos_roll``: NumPy's cosine of ``roll_rad`` when the caller has it already."""
     b = np.asarray(relative_bearing_rad, float)
-    return np.arctan2(np.sin(b) * np.cos(roll_rad), np.cos(b))
+    return np.arctan2(np.sin(b) * (np.cos(roll_rad) if cos_roll is None else cos_roll), np.cos(b))
 
 
 # ------------------------------------------------------------------------------------- radar
@@ -400,8 +401,8 @@ class Radar:
         else:
             prep = self._albersheim_front(idx, cand, pw, sin_asp, cos_asp, ip, aspect, s_a, c_a, tp, own)
         b_true = np.arctan2(prep[19], prep[20]) - heading
-        if roll and not p.antenna_roll_stabilised:  # deck_bearing_rad, the roll's cosine from the first np.cos
-            b_true = np.arctan2(np.sin(b_true) * c_a[na - 1], np.cos(b_true))
+        if roll and not p.antenna_roll_stabilised:  # the roll's cosine is the last lane of the first np.cos
+            b_true = deck_bearing_rad(b_true, roll, cos_roll=c_a[na - 1])
         meas = measure_end(prep, b_true, tv, vown, e.range_bias_m, p.range_quantised, p.range_resolution_m,
                            e.bearing_bias_rad, e.gyro_rad, self._vu, e.cell_var_m2, self._range_bias_var, e.bias_var_b,
                            clutter_b, float(heading))
